@@ -42,6 +42,11 @@ struct CoreController {
     message.collective_capacitance_mg_per_mmhg =
         static_cast<float>(report.collective_capacitance_kg_per_pa * kMgPerKg * T(units::kPaPerMmHg));
     message.heart_rate_bpm = static_cast<float>(state.reference.heart_rate_bpm());
+    message.r_ao_estimate_dyn_s_cm5 = static_cast<float>(units::pa_s_m3_to_dyn_s_cm5(report.aortic_resistance_estimate));
+    message.r_sys_estimate_dyn_s_cm5 =
+        static_cast<float>(units::pa_s_m3_to_dyn_s_cm5(report.systemic_resistance_estimate));
+    message.r_mitral_estimate_dyn_s_cm5 =
+        static_cast<float>(units::pa_s_m3_to_dyn_s_cm5(report.mitral_resistance_estimate));
     message.fault_code = state.supervisor.latched;
   }
 

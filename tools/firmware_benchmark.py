@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-BUDGET = 8000  # DESIGN.md §6: instructions per control step, worst case
+BUDGET = 20000  # docs/performance.md: instructions per control step, worst case (raised from 8 000 for online estimation)
 SCENARIOS = ["pv", "as", "svr"]
 
 
@@ -76,7 +76,7 @@ def profile(image):
 
 def tables(results, parts):
     rows = ["| run (whole default run, 1 kHz, QEMU -icount shift=7) | periods | median | worst (period) | "
-            "while running: median / worst | first step (EKF start) | vs the 8 000 budget | wall time |",
+            "while running: median / worst | first step (EKF start) | vs the 20 000 budget | wall time |",
             "|---|---|---|---|---|---|---|---|"]
     for r in results:
         rows.append(f"| {r['scenario']} | {r['periods']} | {r['median']:.0f} | {r['worst']} ({r['worst_period']}) | "

@@ -115,7 +115,52 @@ def mismatch(sim):
     return "\n".join(rows)
 
 
-TABLES = {"table2": table2, "balance": balance, "sweep": sweep, "controllers": controllers, "mismatch": mismatch}
+def step(key, value):
+    return f'events=[{{"t_s":6,"set":"{key}","value":{value}}}]'
+
+
+def robustness(sim):
+    """The bench differs from the configuration (docs/control.md §6, §8): the
+    rows of the robustness issue, each as hmcl-sim --scenario pv --set …"""
+    rows = ["| the bench (controller not told) | tracking RMSE (ml) | estimate RMSE (ml) | R_AO / R_sys / R_mitral estimated (bench) | authority limit | faults |",
+            "|---|---|---|---|---|---|"]
+    cases = [("as configured", []),
+             ("R_sys 1500 → 1000 at 6 s", [step("r_sys_dyn_s_cm5", 1000)]),
+             ("R_sys 1500 → 2500 at 6 s (Figure 5)", [step("r_sys_dyn_s_cm5", 2500)]),
+             ("… with initial.la_gas_mmhg 30, p1_ref_mmhg 200", [step("r_sys_dyn_s_cm5", 2500), "initial.la_gas_mmhg=30", "p1_ref_mmhg=200"]),
+             ("R_sys 1500 → 3000 at 6 s", [step("r_sys_dyn_s_cm5", 3000)]),
+             ("… with initial.la_gas_mmhg 50, p1_ref_mmhg 230", [step("r_sys_dyn_s_cm5", 3000), "initial.la_gas_mmhg=50", "p1_ref_mmhg=230"]),
+             ("R_AO 34 → 144 at 6 s", [step("r_ao_dyn_s_cm5", 144)]),
+             ("R_AO 34 → 300 at 6 s", [step("r_ao_dyn_s_cm5", 300)]),
+             ("… with p1_ref_mmhg 200", [step("r_ao_dyn_s_cm5", 300), "p1_ref_mmhg=200"]),
+             ("R_mitral ×0.5 at 6 s", [step("r_mitral_dyn_s_cm5", 33.33)]),
+             ("R_mitral ×2 at 6 s", [step("r_mitral_dyn_s_cm5", 133.32)]),
+             ("… with initial.la_gas_mmhg 30", [step("r_mitral_dyn_s_cm5", 133.32), "initial.la_gas_mmhg=30"])]
+    for key, label in (("r_sys", "R_sys"), ("r_ao", "R_AO"), ("r_mitral", "R_mitral")):
+        for f in (0.5, 0.8, 1.2, 1.5):
+            cases.append((f"{label} ×{f} from the start", [f"plant.{key}_factor={f}"]))
+    cases.append(("… R_sys ×1.5 with initial.la_gas_mmhg 30, p1_ref_mmhg 200", ["plant.r_sys_factor=1.5", "initial.la_gas_mmhg=30", "p1_ref_mmhg=200"]))
+    cases += [("gas valve lag 5 ms", ["plant.gas_valve_lag_s=0.005"]),
+              ("gas valve lag 10 ms", ["plant.gas_valve_lag_s=0.01"]),
+              ("valve map +20 %", ["plant.valve_map_error_percent=20"]),
+              ("valve map −20 %", ["plant.valve_map_error_percent=-20"]),
+              ("Mynard heart valves", ["plant.heart_valves=mynard"]),
+              ("V_ref 10.5 / 118.56 ml", ["v_ref_min_ml=10.5"]),
+              ("HR 120 bpm", ["heart_rate_bpm=120"]),
+              ("p1_ref 80 mmHg", ["p1_ref_mmhg=80"])]
+    for name, sets in cases:
+        r = run(sim, "pv", sets)
+        limit = r.get("authority_limit")
+        limit_text = "–" if not limit else f"{limit} {100 * r[limit + '_fraction']:.0f} %"
+        rows.append(f"| {name} | {fmt(r['v_lv_tracking_rmse_ml'], 2)} | {fmt(r['v_lv_estimate_rmse_ml'], 2)} | "
+                    f"{fmt(r['r_ao_estimate_mean_dyn_s_cm5'])} / {fmt(r['r_sys_estimate_mean_dyn_s_cm5'], 0)} / "
+                    f"{fmt(r['r_mitral_estimate_mean_dyn_s_cm5'])} ({fmt(r['r_ao_dyn_s_cm5'])} / {fmt(r['r_sys_dyn_s_cm5'], 0)} / "
+                    f"{fmt(r['r_mitral_dyn_s_cm5'])}) | {limit_text} | {r['fault_code']} |")
+    return "\n".join(rows)
+
+
+TABLES = {"table2": table2, "balance": balance, "sweep": sweep, "controllers": controllers, "mismatch": mismatch,
+          "robustness": robustness}
 
 
 def main():

@@ -120,8 +120,8 @@ int main() {
     const auto prior = g_copy.ekf;
     std::array<estimation::FuseResult, model::kPressureChannelCount> fused{};
     t0 = g_counter.now();
-    g_copy.ekf.fuse_sample(g_config.bench, absolute, g_copy.report.usable_mask, g_config.sensor_sigma_pa,
-                           g_config.ekf.innovation_gate_sigma, fused);
+    (void)g_copy.ekf.fuse_sample(g_config.bench, absolute, g_copy.report.usable_mask, g_config.sensor_sigma_pa,
+                                 g_config.ekf.innovation_gate_sigma, fused, g_config.ekf);
     t1 = g_counter.now();
     const std::uint32_t fusions = t1 - t0;
     asm volatile("" : : "r"(&fused) : "memory");

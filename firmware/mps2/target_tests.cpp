@@ -112,8 +112,8 @@ void command_frame_matches_the_worked_example() {
   command.value = opaque(72.0f);
   std::array<std::uint8_t, telemetry::kMaxFrameSize> wire{};
   const auto encoded = telemetry::encode(command, opaque(std::uint32_t{258}), wire);
-  constexpr std::array<std::uint8_t, 15> kExpected{0x05, 0x01, 0x04, 0x02, 0x01, 0x01, 0x02, 0x03,
-                                                   0x01, 0x05, 0x90, 0x42, 0x78, 0xbe, 0x00};
+  constexpr std::array<std::uint8_t, 15> kExpected{0x05, 0x02, 0x04, 0x02, 0x01, 0x01, 0x02, 0x03,
+                                                   0x01, 0x05, 0x90, 0x42, 0x82, 0xc6, 0x00};
   HMCL_CHECK(encoded.ok() && encoded.size == kExpected.size());
   for (std::size_t i = 0; i < kExpected.size(); ++i) HMCL_CHECK(wire[i] == kExpected[i]);
 }

@@ -33,6 +33,10 @@ class ClosedLoopDrive final : public Drive {
     d.status = out.status;
     d.fault_code = out.fault_code;
     d.pressure_error_pa = double(r.fbl.pressure_error_pa);
+    d.r_mitral_estimate_pa_s_per_m3 = double(r.mitral_resistance_estimate);
+    d.r_ao_estimate_pa_s_per_m3 = double(r.aortic_resistance_estimate);
+    d.r_sys_estimate_pa_s_per_m3 = double(r.systemic_resistance_estimate);
+    d.model_disagreement = r.model_disagreement;
     return d;
   }
 

@@ -1,6 +1,6 @@
 // hmcl-sim: runs a scenario of the bench and writes what happened.
-//   hmcl-sim [--scenario pv|as|svr|hr | FILE.json] [--set key=value ...] [--duration S]
-//            [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH] [--quiet]
+//   hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step | FILE.json] [--set key=value ...]
+//            [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH] [--quiet]
 //            [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]
 // --target: who runs the controller. host (default): the core in this
 // process. qemu: the firmware on an emulated Cortex-M7 (QEMU mps2-an500),
@@ -67,9 +67,9 @@ struct Options {
 };
 
 const char* kUsage =
-    "usage: hmcl-sim [--scenario pv|as|svr|hr | FILE.json] [--set key=value ...] [--duration S]\n"
-    "                [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH] [--quiet]\n"
-    "                [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n";
+    "usage: hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step | FILE.json] [--set key=value ...]\n"
+    "                [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH]\n"
+    "                [--quiet] [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n";
 
 // Bad input: exit 2 before any output exists. Only called before the run.
 [[noreturn]] void input_error(const std::string& message) {
@@ -248,6 +248,19 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
     std::printf("  V_LV %.1f / %.1f ml   SV %.1f ml   CO %.2f L/min\n", r.v_lv_max_ml, r.v_lv_min_ml, r.sv_ml,
                 r.co_l_min);
   }
+  if (std::isfinite(r.r_ao_estimate_mean_dyn_s_cm5)) {
+    std::printf("  R estimated (mean) / bench: R_AO %.1f / %.1f   R_sys %.0f / %.0f   R_mitral %.1f / %.1f dyn·s/cm⁵\n",
+                r.r_ao_estimate_mean_dyn_s_cm5, r.r_ao_dyn_s_cm5, r.r_sys_estimate_mean_dyn_s_cm5, r.r_sys_dyn_s_cm5,
+                r.r_mitral_estimate_mean_dyn_s_cm5, r.r_mitral_dyn_s_cm5);
+  }
+  if (r.model_disagreement_steps > 0) {
+    std::printf("  model disagreement in %ld step%s: the estimator relearned the bench's resistances\n",
+                r.model_disagreement_steps, r.model_disagreement_steps == 1 ? "" : "s");
+  }
+  if (const auto limit = r.authority_limit()) {
+    std::printf("  authority limit: %s %.0f %% of the summary beats — %s\n", limit->name, 100.0 * limit->fraction,
+                limit->hint);
+  }
   if (std::isfinite(r.v_lv_tracking_rmse_ml)) {
     std::printf("  V_LV tracking RMSE %.3f ml   estimate RMSE %.3f ml (raw head difference %.1f ml)\n",
                 r.v_lv_tracking_rmse_ml, r.v_lv_estimate_rmse_ml, r.v_lv_head_difference_rmse_ml);
@@ -259,8 +272,10 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
       std::printf("  sweep %5.0f bpm: no complete beat (%s)\n", w.hr_bpm, fault_list(w.fault_code).c_str());
       continue;
     }
-    std::printf("  sweep %5.0f bpm: SV %5.1f ml  CO %.2f L/min  P_LV %5.1f/%4.1f  P_AO %5.1f/%5.1f mmHg\n",
-                w.hr_bpm, w.sv_ml, w.co_l_min, w.p_lv_max_mmhg, w.p_lv_min_mmhg, w.p_ao_max_mmhg, w.p_ao_min_mmhg);
+    std::printf("  sweep %5.0f bpm: SV %5.1f ml  CO %.2f L/min  P_LV %5.1f/%4.1f  P_AO %5.1f/%5.1f mmHg", w.hr_bpm,
+                w.sv_ml, w.co_l_min, w.p_lv_max_mmhg, w.p_lv_min_mmhg, w.p_ao_max_mmhg, w.p_ao_min_mmhg);
+    if (const auto limit = w.authority_limit()) std::printf("  %s %.0f %%", limit->name, 100.0 * limit->fraction);
+    std::printf("\n");
   }
 }
 

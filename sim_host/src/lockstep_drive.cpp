@@ -54,6 +54,10 @@ DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::C
   d.collective_capacitance_kg_per_pa = double(r.collective_capacitance_kg_per_pa);
   d.beat_index = r.beat_index;
   d.pressure_error_pa = double(r.fbl.pressure_error_pa);
+  d.r_mitral_estimate_pa_s_per_m3 = double(r.mitral_resistance_estimate);
+  d.r_ao_estimate_pa_s_per_m3 = double(r.aortic_resistance_estimate);
+  d.r_sys_estimate_pa_s_per_m3 = double(r.systemic_resistance_estimate);
+  d.model_disagreement = r.model_disagreement;
   return d;
 }
 

@@ -28,9 +28,13 @@ constexpr const char* kColumns[] = {
     "p_lv_active_mmhg", "p_lv_passive_mmhg", "c_g_kg_per_pa", "alpha_g_pa_per_kg",
     "q_mitral_ml_s", "q_aortic_ml_s", "q_systemic_ml_s", "mitral_open", "aortic_open",
     "g1_kg_per_pa_s", "g2_kg_per_pa_s", "g3_kg_per_pa_s", "g4_kg_per_pa_s", "g5_kg_per_pa_s",
-    "g6_kg_per_pa_s", "g7_kg_per_pa_s", "beat", "status", "fault_code"};
+    "g6_kg_per_pa_s", "g7_kg_per_pa_s", "beat", "status", "fault_code",
+    "r_ao_dyn_s_cm5", "r_sys_dyn_s_cm5", "r_mitral_dyn_s_cm5",
+    "r_ao_estimate_dyn_s_cm5", "r_sys_estimate_dyn_s_cm5", "r_mitral_estimate_dyn_s_cm5",
+    "model_disagreement"};
 
-void write_row(std::FILE* f, double t, const model::BenchParameters<double>& bench, const model::BenchState<double>& x,
+void write_row(std::FILE* f, double t, const model::BenchParameters<double>& bench,
+               const model::BenchParameters<double>& plant_bench, const model::BenchState<double>& x,
                const model::BenchPressures<double>& p, const model::BenchFlows<double>& flows,
                const model::HeartValveOpening<double>& theta, const DriveStep& d) {
   const double atm = bench.atmospheric_pressure_pa;
@@ -40,7 +44,7 @@ void write_row(std::FILE* f, double t, const model::BenchParameters<double>& ben
   const double c_g = model::collective_capacitance(bench, p[model::kLvGasPressure], p[model::kLvPressure]);
   std::fprintf(f,
                "%.6f,%.6g,%.6f,%.6g,%.6f,%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5g,%.5g,%.5g,%.5g,%.5g,"
-               "%.5f,%.5f,%.6g,%.6g,%.5f,%.5f,%.5f,%.3g,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%u,%u\n",
+               "%.5f,%.5f,%.6g,%.6g,%.5f,%.5f,%.5f,%.3g,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%u,%u",
                t, m3_to_ml(d.v_ref_m3), m3_to_ml(x[model::kLvLiquidVolume]), m3_to_ml(d.v_lv_estimate_m3),
                m3_to_ml(x[model::kAoLiquidVolume]), m3_to_ml(x[model::kLaLiquidVolume]),
                g(model::kBalancePressure), g(model::kLvGasPressure), g(model::kLvPressure), g(model::kAoGasPressure),
@@ -51,6 +55,13 @@ void write_row(std::FILE* f, double t, const model::BenchParameters<double>& ben
                theta.mitral, theta.aortic, d.conductances[0], d.conductances[1], d.conductances[2],
                d.conductances[3], d.conductances[4], d.conductances[5], d.conductances[6], d.beat_index, d.status,
                d.fault_code);
+  using units::pa_s_m3_to_dyn_s_cm5;
+  std::fprintf(f, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", pa_s_m3_to_dyn_s_cm5(plant_bench.aortic_resistance_pa_s_per_m3),
+               pa_s_m3_to_dyn_s_cm5(plant_bench.systemic_resistance_pa_s_per_m3),
+               pa_s_m3_to_dyn_s_cm5(plant_bench.mitral_resistance_pa_s_per_m3),
+               pa_s_m3_to_dyn_s_cm5(d.r_ao_estimate_pa_s_per_m3), pa_s_m3_to_dyn_s_cm5(d.r_sys_estimate_pa_s_per_m3),
+               pa_s_m3_to_dyn_s_cm5(d.r_mitral_estimate_pa_s_per_m3),
+               d.model_disagreement ? 1 : 0);
 }
 
 std::unique_ptr<Drive> make_drive(const Scenario& s, const SensorModel& sensors) {
@@ -63,7 +74,9 @@ std::unique_ptr<Drive> make_drive(const Scenario& s, const SensorModel& sensors)
 class ActuatorModel {
  public:
   explicit ActuatorModel(const Scenario& s)
-      : characteristic_(valve_characteristic<double>(s.valves)), drives_(valve_drives<double>(s)) {}
+      : characteristic_(valve_characteristic<double>(s.valves)),
+        drives_(valve_drives<double>(s)),
+        map_error_(1.0 + s.plant_mismatch.valve_map_error_percent / 100.0) {}
 
   model::GasConductances<double> conductances(const model::BenchParameters<double>& bench,
                                               const model::BenchPressures<double>& p,
@@ -71,8 +84,8 @@ class ActuatorModel {
     const auto drop = model::gas_valve_pressure_differences(bench, p);
     model::GasConductances<double> g;
     for (int v = 0; v < model::kGasValveCount; ++v) {
-      g[v] = io::conductance_for_current(characteristic_, drives_[v], io::current_for_code(drives_[v], codes[v]),
-                                         drop[v]);
+      g[v] = map_error_ * io::conductance_for_current(characteristic_, drives_[v],
+                                                      io::current_for_code(drives_[v], codes[v]), drop[v]);
     }
     return g;
   }
@@ -80,6 +93,7 @@ class ActuatorModel {
  private:
   io::ValveCharacteristic<double> characteristic_;
   std::array<io::ValveDrive<double>, model::kGasValveCount> drives_;
+  double map_error_;  // the valves as built pass this times what the map says
 };
 
 }  // namespace
@@ -103,17 +117,19 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
   const double dt = s.control_period_s;
   const long periods = s.period_count();
 
-  BenchPlant plant(s.bench, s.plant, s.initial_state());
+  BenchPlant plant(s.plant_bench(), s.plant, s.initial_state());
   SensorModel sensors(s.sensors, s.bench.atmospheric_pressure_pa, s.seed);
   OutputFile csv(outputs.csv_path);  // whole, or kept as .partial
   if (csv.failed()) throw RunError("cannot write CSV '" + csv.path() + "'");
   if (csv.get()) std::fputs(csv_header().c_str(), csv.get());
-  SummaryAccumulator acc(s.summary_beats, s.heart_rate_bpm, s.r_ao_dyn_s_cm5, s.r_sys_dyn_s_cm5,
-                         model::total_liquid_volume(s.initial_state()));
+  SummaryAccumulator acc(s.summary_beats, model::total_liquid_volume(s.initial_state()));
   const ActuatorModel actuators(s);
   const double atm = s.bench.atmospheric_pressure_pa;
 
-  double hr_bpm = s.heart_rate_bpm, r_ao = s.r_ao_dyn_s_cm5, r_sys = s.r_sys_dyn_s_cm5, r_m = s.r_mitral_dyn_s_cm5;
+  double hr_bpm = s.heart_rate_bpm, r_ao = s.r_ao_dyn_s_cm5 * s.plant_mismatch.r_ao_factor,
+         r_sys = s.r_sys_dyn_s_cm5 * s.plant_mismatch.r_sys_factor,
+         r_m = s.r_mitral_dyn_s_cm5 * s.plant_mismatch.r_mitral_factor;
+  acc.set_conditions({hr_bpm, r_ao, r_sys, r_m});
   std::size_t next_event = 0;
   const auto started = std::chrono::steady_clock::now();
   for (long k = 0; k < periods; ++k) {
@@ -127,6 +143,8 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
         if (e.resistance_key == "r_mitral_dyn_s_cm5") r_m = e.value;
         plant.set_resistances(units::dyn_s_cm5_to_pa_s_m3(r_m), units::dyn_s_cm5_to_pa_s_m3(r_ao),
                               units::dyn_s_cm5_to_pa_s_m3(r_sys));
+      } else if (e.kind == ScenarioEvent::Kind::set_sensor_bias) {
+        sensors.set_bias_mmhg(e.sensor_channel, e.value);
       } else {
         const auto code = static_cast<telemetry::CommandCode>(e.command_code);
         const auto result = drive.command(code, float(e.value));
@@ -137,7 +155,7 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
         }
         if (code == telemetry::CommandCode::set_heart_rate_bpm) hr_bpm = e.value;
       }
-      acc.set_conditions(hr_bpm, r_ao, r_sys);
+      acc.set_conditions({hr_bpm, r_ao, r_sys, r_m});
     }
     const auto x = plant.state();
     const auto p = model::bench_pressures(s.bench, x);
@@ -145,8 +163,8 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
     DriveStep d = drive.step(k, sample);
     if (d.drives_valve_codes) d.conductances = actuators.conductances(s.bench, p, d.dac_codes);
     const auto theta = plant.valve_opening();
-    const auto flows = model::bench_flows(s.bench, p, plant.conductances(), theta);
-    if (csv.get()) write_row(csv.get(), t, s.bench, x, p, flows, theta, d);
+    const auto flows = model::bench_flows(plant.bench(), p, plant.conductances(), theta);
+    if (csv.get()) write_row(csv.get(), t, s.bench, plant.bench(), x, p, flows, theta, d);
 
     const double head_m3 = ((sample.valid_mask & 0b110) == 0b110)
                                ? sensors.pa_per_count() *
@@ -154,13 +172,25 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
                                       double(sample.counts[model::kLvGasPressure])) /
                                      s.bench.head_per_volume(s.bench.lv)
                                : kNotAvailable;
-    {
-      acc.add({d.beat_index, p[model::kLvPressure] - atm, p[model::kAoPressure] - atm,
-               p[model::kLaPressure] - atm, x[model::kLvLiquidVolume], model::total_liquid_volume(x),
-               flows.aortic_m3_per_s, d.v_ref_m3, d.v_lv_estimate_m3, head_m3,
-               d.conductances[model::kLvInletValve] > 0.0, d.conductances[model::kLvVentValve] > 0.0,
-               d.fault_code, t});
-    }
+    acc.add({.beat_index = d.beat_index,
+             .p_lv_pa_gauge = p[model::kLvPressure] - atm,
+             .p_ao_pa_gauge = p[model::kAoPressure] - atm,
+             .p_la_pa_gauge = p[model::kLaPressure] - atm,
+             .v_lv_m3 = x[model::kLvLiquidVolume],
+             .total_liquid_m3 = model::total_liquid_volume(x),
+             .aortic_flow_m3_per_s = flows.aortic_m3_per_s,
+             .v_ref_m3 = d.v_ref_m3,
+             .v_lv_estimate_m3 = d.v_lv_estimate_m3,
+             .v_lv_head_difference_m3 = head_m3,
+             .lv_inlet_open = d.conductances[model::kLvInletValve] > 0.0,
+             .lv_vent_open = d.conductances[model::kLvVentValve] > 0.0,
+             .status = d.status,
+             .fault_code = d.fault_code,
+             .r_ao_estimate_pa_s_per_m3 = d.r_ao_estimate_pa_s_per_m3,
+             .r_sys_estimate_pa_s_per_m3 = d.r_sys_estimate_pa_s_per_m3,
+             .r_mitral_estimate_pa_s_per_m3 = d.r_mitral_estimate_pa_s_per_m3,
+             .model_disagreement = d.model_disagreement,
+             .t_s = t});
     try {
       plant.advance(d.conductances, dt);
     } catch (const std::runtime_error& e) {

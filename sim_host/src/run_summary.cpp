@@ -1,9 +1,12 @@
 #include "hmcl/sim/run_summary.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
+#include "hmcl/telemetry/frames.hpp"
 #include "hmcl/units.hpp"
 
 namespace hmcl::sim {
@@ -11,7 +14,41 @@ namespace {
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
+// The authority limits the summary reports, each with its figure and what
+// would lift it; SummaryAccumulator::Beat::limited counts them in this order.
+struct AuthorityLimitKind {
+  std::uint16_t status_bit;
+  double RunSummary::*fraction;
+  const char* hint;
+};
+constexpr AuthorityLimitKind kAuthorityLimits[] = {
+    {telemetry::status_bits::kFillLimited, &RunSummary::fill_limited_fraction,
+     "raise the LA filling pressure (initial.la_gas_mmhg, or more liquid in the LA: initial.la_liquid_ml), "
+     "or lower v_ref_max_ml or heart_rate_bpm, or give the vent g3 a larger valves.g_max_kg_per_pa_s[2]"},
+    {telemetry::status_bits::kEjectLimited, &RunSummary::eject_limited_fraction,
+     "raise p1_ref_mmhg (P_LV cannot exceed P1 minus the drop across g2), or give g2 a larger "
+     "valves.g_max_kg_per_pa_s[1], or raise v_ref_min_ml"},
+    {telemetry::status_bits::kSupplyLimited, &RunSummary::supply_limited_fraction,
+     "raise bench.compressor_mmhg, or give g1 a larger valves.g_max_kg_per_pa_s[0]"},
+};
+// Below this share of the window a limit is a passing touch, not a limit.
+constexpr double kAuthorityLimitShare = 0.10;  // docs/control.md §8
+
+const char* status_bit_name(std::uint16_t mask) { return telemetry::status_bits::name(std::countr_zero(mask)); }
+
 }  // namespace
+
+std::optional<AuthorityLimit> RunSummary::authority_limit() const {
+  std::optional<AuthorityLimit> largest;
+  for (const auto& kind : kAuthorityLimits) {
+    const double fraction = this->*kind.fraction;
+    // A NaN share (window not measured) fails both comparisons.
+    if (fraction >= kAuthorityLimitShare && (!largest || fraction > largest->fraction)) {
+      largest = AuthorityLimit{status_bit_name(kind.status_bit), fraction, kind.hint};
+    }
+  }
+  return largest;
+}
 
 nlohmann::json RunSummary::to_json() const {
   nlohmann::json j = {
@@ -21,16 +58,26 @@ nlohmann::json RunSummary::to_json() const {
       {"p_la_mean_mmhg", number_or_null(p_la_mean_mmhg)}, {"v_lv_max_ml", number_or_null(v_lv_max_ml)},
       {"v_lv_min_ml", number_or_null(v_lv_min_ml)}, {"sv_ml", number_or_null(sv_ml)},
       {"co_l_min", number_or_null(co_l_min)}, {"hr_bpm", hr_bpm}, {"r_ao_dyn_s_cm5", r_ao_dyn_s_cm5},
-      {"r_sys_dyn_s_cm5", r_sys_dyn_s_cm5},
+      {"r_sys_dyn_s_cm5", r_sys_dyn_s_cm5}, {"r_mitral_dyn_s_cm5", r_mitral_dyn_s_cm5},
+      {"r_ao_estimate_mean_dyn_s_cm5", number_or_null(r_ao_estimate_mean_dyn_s_cm5)},
+      {"r_sys_estimate_mean_dyn_s_cm5", number_or_null(r_sys_estimate_mean_dyn_s_cm5)},
+      {"r_mitral_estimate_mean_dyn_s_cm5", number_or_null(r_mitral_estimate_mean_dyn_s_cm5)},
       {"v_lv_tracking_rmse_ml", number_or_null(v_lv_tracking_rmse_ml)},
       {"v_lv_estimate_rmse_ml", number_or_null(v_lv_estimate_rmse_ml)},
       {"v_lv_head_difference_rmse_ml", number_or_null(v_lv_head_difference_rmse_ml)},
       {"mean_pressure_balance_error", number_or_null(mean_pressure_balance_error)},
       {"valve_switches_per_beat", number_or_null(valve_switches_per_beat)},
+      {"model_disagreement_steps", model_disagreement_steps},
       {"liquid_volume_drift_ml", liquid_volume_drift_ml}, {"liquid_volume_drift_rel", liquid_volume_drift_rel},
       {"beats", beats}, {"fault_code", fault_code}, {"first_fault_s", number_or_null(first_fault_s)}, {"sim_time_s", sim_time_s}, {"wall_time_s", wall_time_s},
       {"real_time_factor", real_time_factor}, {"plant_steps", plant_steps},
       {"plant_rhs_evaluations", plant_rhs_evaluations}};
+  for (const auto& kind : kAuthorityLimits) {
+    j[std::string(status_bit_name(kind.status_bit)) + "_fraction"] = number_or_null(this->*kind.fraction);
+  }
+  const auto limit = authority_limit();
+  j["authority_limit"] = limit ? nlohmann::json(limit->name) : nlohmann::json();
+  j["authority_hint"] = limit ? nlohmann::json(limit->hint) : nlohmann::json();
   if (!sweep.empty()) {
     j["sweep"] = nlohmann::json::array();
     for (const auto& s : sweep) j["sweep"].push_back(s.to_json());
@@ -38,9 +85,10 @@ nlohmann::json RunSummary::to_json() const {
   return j;
 }
 
-SummaryAccumulator::SummaryAccumulator(int summary_beats, double hr_bpm, double r_ao, double r_sys,
-                                       double total_liquid_m3)
-    : summary_beats_(summary_beats), hr_(hr_bpm), r_ao_(r_ao), r_sys_(r_sys), total0_(total_liquid_m3) {}
+SummaryAccumulator::SummaryAccumulator(int summary_beats, double total_liquid_m3)
+    : summary_beats_(summary_beats), total0_(total_liquid_m3) {
+  static_assert(std::size(kAuthorityLimits) == kAuthorityLimitCount);
+}
 
 void SummaryAccumulator::note_total_liquid(double total_liquid_m3) {
   max_drift_ = std::max(max_drift_, std::abs(total_liquid_m3 - total0_));
@@ -50,6 +98,7 @@ void SummaryAccumulator::add(const Sample& s) {
   note_total_liquid(s.total_liquid_m3);
   if (s.fault_code != 0 && faults_ == 0) first_fault_s_ = s.t_s;
   faults_ |= s.fault_code;
+  model_disagreement_steps_ += s.model_disagreement;
   if (beats_.empty() || beats_.back().index != s.beat_index) {
     beats_.push_back(Beat{});
     beats_.back().index = s.beat_index;
@@ -66,19 +115,15 @@ void SummaryAccumulator::add(const Sample& s) {
   b.sum_p_la += s.p_la_pa_gauge;
   b.sum_q_ao += s.aortic_flow_m3_per_s;
   ++b.n;
+  // A reference or an estimate the drive does not produce is NaN, and so is its error.
   auto square = [](double v) { return v * v; };
-  if (std::isfinite(s.v_ref_m3)) {
-    b.sum_track_sq += square(s.v_ref_m3 - s.v_lv_m3);
-    ++b.n_track;
-  }
-  if (std::isfinite(s.v_lv_estimate_m3)) {
-    b.sum_est_sq += square(s.v_lv_estimate_m3 - s.v_lv_m3);
-    ++b.n_est;
-  }
-  if (std::isfinite(s.v_lv_head_difference_m3)) {
-    b.sum_head_sq += square(s.v_lv_head_difference_m3 - s.v_lv_m3);
-    ++b.n_head;
-  }
+  b.track_sq.add(square(s.v_ref_m3 - s.v_lv_m3));
+  b.estimate_sq.add(square(s.v_lv_estimate_m3 - s.v_lv_m3));
+  b.head_sq.add(square(s.v_lv_head_difference_m3 - s.v_lv_m3));
+  b.r_ao_estimate.add(s.r_ao_estimate_pa_s_per_m3);
+  b.r_sys_estimate.add(s.r_sys_estimate_pa_s_per_m3);
+  b.r_mitral_estimate.add(s.r_mitral_estimate_pa_s_per_m3);
+  for (int i = 0; i < kAuthorityLimitCount; ++i) b.limited[i] += (s.status & kAuthorityLimits[i].status_bit) != 0;
   if (have_last_) b.switches += (s.lv_inlet_open && !last_inlet_) + (s.lv_vent_open && !last_vent_);
   last_inlet_ = s.lv_inlet_open;
   last_vent_ = s.lv_vent_open;
@@ -87,13 +132,16 @@ void SummaryAccumulator::add(const Sample& s) {
 
 RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) const {
   using units::m3_to_ml;
+  using units::pa_s_m3_to_dyn_s_cm5;
   using units::pa_to_mmhg;
   RunSummary r;
-  r.hr_bpm = hr_;
-  r.r_ao_dyn_s_cm5 = r_ao_;
-  r.r_sys_dyn_s_cm5 = r_sys_;
+  r.hr_bpm = conditions_.hr_bpm;
+  r.r_ao_dyn_s_cm5 = conditions_.r_ao_dyn_s_cm5;
+  r.r_sys_dyn_s_cm5 = conditions_.r_sys_dyn_s_cm5;
+  r.r_mitral_dyn_s_cm5 = conditions_.r_mitral_dyn_s_cm5;
   r.fault_code = faults_;
   r.first_fault_s = first_fault_s_;
+  r.model_disagreement_steps = model_disagreement_steps_;
   // A beat is complete once the next one has begun; the last one never is.
   const int complete = beats_.empty() ? 0 : static_cast<int>(beats_.size()) - 1;
   const int first = std::max(0, complete - summary_beats_);
@@ -111,14 +159,15 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
     total.sum_p_ao += b.sum_p_ao;
     total.sum_p_la += b.sum_p_la;
     total.sum_q_ao += b.sum_q_ao;
-    total.sum_track_sq += b.sum_track_sq;
-    total.sum_est_sq += b.sum_est_sq;
-    total.sum_head_sq += b.sum_head_sq;
+    total.track_sq.add(b.track_sq);
+    total.estimate_sq.add(b.estimate_sq);
+    total.head_sq.add(b.head_sq);
+    total.r_ao_estimate.add(b.r_ao_estimate);
+    total.r_sys_estimate.add(b.r_sys_estimate);
+    total.r_mitral_estimate.add(b.r_mitral_estimate);
     total.n += b.n;
-    total.n_track += b.n_track;
-    total.n_est += b.n_est;
-    total.n_head += b.n_head;
     total.switches += b.switches;
+    for (int k = 0; k < kAuthorityLimitCount; ++k) total.limited[k] += b.limited[k];
   }
   r.beats = complete - first;
   if (r.beats > 0) {
@@ -133,19 +182,25 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
     const double co_m3_s = total.sum_q_ao / n;
     r.co_l_min = units::m3_per_s_to_l_per_min(co_m3_s);
     const double dp_pa = (total.sum_p_ao - total.sum_p_la) / n;
-    const double r_sys_pa = units::dyn_s_cm5_to_pa_s_m3(r_sys_);
+    const double r_sys_pa = units::dyn_s_cm5_to_pa_s_m3(conditions_.r_sys_dyn_s_cm5);
     r.mean_pressure_balance_error = co_m3_s > 0.0 ? dp_pa / (r_sys_pa * co_m3_s) - 1.0 : 0.0;
+    for (int k = 0; k < kAuthorityLimitCount; ++k) r.*kAuthorityLimits[k].fraction = double(total.limited[k]) / n;
   }
-  if (total.n_track > 0) r.v_lv_tracking_rmse_ml = m3_to_ml(std::sqrt(total.sum_track_sq / double(total.n_track)));
-  if (total.n_est > 0) r.v_lv_estimate_rmse_ml = m3_to_ml(std::sqrt(total.sum_est_sq / double(total.n_est)));
-  if (total.n_head > 0) r.v_lv_head_difference_rmse_ml = m3_to_ml(std::sqrt(total.sum_head_sq / double(total.n_head)));
+  // NaN when nothing was summed (a mean of no samples).
+  r.v_lv_tracking_rmse_ml = m3_to_ml(std::sqrt(total.track_sq.mean()));
+  r.v_lv_estimate_rmse_ml = m3_to_ml(std::sqrt(total.estimate_sq.mean()));
+  r.v_lv_head_difference_rmse_ml = m3_to_ml(std::sqrt(total.head_sq.mean()));
+  r.r_ao_estimate_mean_dyn_s_cm5 = pa_s_m3_to_dyn_s_cm5(total.r_ao_estimate.mean());
+  r.r_sys_estimate_mean_dyn_s_cm5 = pa_s_m3_to_dyn_s_cm5(total.r_sys_estimate.mean());
+  r.r_mitral_estimate_mean_dyn_s_cm5 = pa_s_m3_to_dyn_s_cm5(total.r_mitral_estimate.mean());
   if (r.beats == 0) {
     // No complete beat in the window (a fault stopped the heart): nothing was
     // measured, which a zero would hide.
     for (double* figure : {&r.p_lv_max_mmhg, &r.p_lv_min_mmhg, &r.p_lv_mean_mmhg, &r.p_ao_max_mmhg,
                            &r.p_ao_min_mmhg, &r.p_ao_mean_mmhg, &r.p_la_mean_mmhg, &r.v_lv_max_ml, &r.v_lv_min_ml,
-                           &r.sv_ml, &r.co_l_min, &r.mean_pressure_balance_error, &r.valve_switches_per_beat}) {
-      *figure = std::numeric_limits<double>::quiet_NaN();
+                           &r.sv_ml, &r.co_l_min, &r.mean_pressure_balance_error, &r.valve_switches_per_beat,
+                           &r.fill_limited_fraction, &r.eject_limited_fraction, &r.supply_limited_fraction}) {
+      *figure = RunSummary::kNotMeasured;
     }
   }
   r.liquid_volume_drift_ml = m3_to_ml(max_drift_);

@@ -10,6 +10,7 @@
 #include <iterator>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 #include "hmcl/control/reference_generator.hpp"
 #include "hmcl/model/tank.hpp"
@@ -384,14 +385,32 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
     if (e.contains("set") == e.contains("command")) {
       throw ConfigError(at, "key '" + at + "' needs exactly one of 'set' (a resistance) or 'command'");
     }
-    if (e.contains("set")) {
+    const std::string set = e.contains("set") ? e["set"].get<std::string>() : std::string();
+    constexpr std::string_view kBias = "sensors.bias_mmhg[";
+    if (set.rfind(kBias, 0) == 0) {
+      // "sensors.bias_mmhg[i]": one transducer's offset becomes value (mmHg).
+      const std::string index = set.substr(kBias.size());
+      if (index.size() != 2 || index[0] < '0' || index[0] > '6' || index[1] != ']') {
+        throw ConfigError(at + ".set", "key '" + at + ".set' = '" + set +
+                                           "': a sensor bias event names sensors.bias_mmhg[0] .. sensors.bias_mmhg[6]");
+      }
+      ev.kind = ScenarioEvent::Kind::set_sensor_bias;
+      ev.sensor_channel = index[0] - '0';
+      if (!e.contains("value")) throw ConfigError(at + ".value", "key '" + at + ".value' is missing");
+      ev.value = e["value"].get<double>();
+      if (!(ev.value >= -100.0 && ev.value <= 100.0)) {
+        throw ConfigError(at + ".value", "key '" + at + ".value' = " + format_number(ev.value) +
+                                             " is out of range [-100, 100] mmHg");
+      }
+    } else if (e.contains("set")) {
       ev.kind = ScenarioEvent::Kind::set_resistance;
-      ev.resistance_key = e["set"].get<std::string>();
+      ev.resistance_key = set;
       bool known = false;
       for (const char* k : kEventResistances) known = known || ev.resistance_key == k;
       if (!known) {
         throw ConfigError(at + ".set", "key '" + at + ".set' = '" + ev.resistance_key +
-                                           "' is not one of: r_ao_dyn_s_cm5, r_sys_dyn_s_cm5, r_mitral_dyn_s_cm5");
+                                           "' is not one of: r_ao_dyn_s_cm5, r_sys_dyn_s_cm5, r_mitral_dyn_s_cm5, "
+                                           "sensors.bias_mmhg[0..6]");
       }
       if (!e.contains("value")) throw ConfigError(at + ".value", "key '" + at + ".value' is missing");
       ev.value = e["value"].get<double>();
@@ -478,6 +497,14 @@ std::string format_number(double v) {
 std::string scenario_directory() {
   if (const char* env = std::getenv("HMCL_SCENARIO_DIR"); env && *env) return env;
   return HMCL_SCENARIO_DIR;
+}
+
+model::BenchParameters<double> Scenario::plant_bench() const {
+  model::BenchParameters<double> b = bench;
+  b.aortic_resistance_pa_s_per_m3 *= plant_mismatch.r_ao_factor;
+  b.systemic_resistance_pa_s_per_m3 *= plant_mismatch.r_sys_factor;
+  b.mitral_resistance_pa_s_per_m3 *= plant_mismatch.r_mitral_factor;
+  return b;
 }
 
 model::BenchState<double> Scenario::initial_state() const {
@@ -589,6 +616,11 @@ Scenario scenario_from_document(const json& document) {
   p.gas_valve_lag_s = r.number("plant.gas_valve_lag_s", 0.0, 1.0);
   p.relative_tolerance = r.number("plant.relative_tolerance", 1.0e-10, 1.0e-3);
   p.restart_each_period = r.boolean("plant.restart_each_period");
+  auto& pm = s.plant_mismatch;
+  pm.r_ao_factor = r.number("plant.r_ao_factor", 0.05, 20.0);
+  pm.r_sys_factor = r.number("plant.r_sys_factor", 0.05, 20.0);
+  pm.r_mitral_factor = r.number("plant.r_mitral_factor", 0.05, 20.0);
+  pm.valve_map_error_percent = r.number("plant.valve_map_error_percent", -50.0, 100.0);
 
   auto& sn = s.sensors;
   sn.noise_mmhg = r.number("sensors.noise_mmhg", 0.0, 100.0);
@@ -682,6 +714,10 @@ Scenario scenario_from_document(const json& document) {
   e.prior_liquid_sigma_ml = r.positive("ekf.prior_liquid_sigma_ml", 1.0e4);
   e.innovation_gate_sigma = r.number("ekf.innovation_gate_sigma", 1.0, 1.0e6);
   e.model_error_mmhg = r.number("ekf.model_error_mmhg", 0.0, 100.0);
+  e.path_conductance_prior_sigma = r.number("ekf.path_conductance_prior_sigma", 0.0, 10.0);
+  e.path_conductance_walk_per_sqrt_s = r.number("ekf.path_conductance_walk_per_sqrt_s", 0.0, 10.0);
+  e.path_conductance_min = r.number("ekf.path_conductance_min", 1.0e-3, 1.0);
+  e.path_conductance_max = r.number("ekf.path_conductance_max", 1.0, 1.0e3);
 
   auto& sf = s.safety;
   sf.max_tank_mmhg = r.positive("safety.max_tank_mmhg", 5000.0);

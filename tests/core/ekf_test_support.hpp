@@ -67,8 +67,10 @@ class DesignModelRun {
   static constexpr double kDt = 1e-3;
   static constexpr double kSensorSigmaPa = 0.5 * units::kPaPerMmHg;
 
-  DesignModelRun(unsigned seed, double heart_rate_bpm)
-      : rng_(seed), x_(state_from(bench_, 160, 10, 118.6, 70, 300, 18, 500)) {
+  // `truth_bench` is the bench that moves (and that the cascade, acting on
+  // the truth, is designed on); by default the filter's own.
+  DesignModelRun(unsigned seed, double heart_rate_bpm, const model::BenchParameters<double>& truth_bench = test_bench())
+      : bench_(truth_bench), rng_(seed), x_(state_from(bench_, 160, 10, 118.6, 70, 300, 18, 500)) {
     reference_.reset({heart_rate_bpm, units::ml_to_m3(118.56), units::ml_to_m3(50.04), 0.3, 0.7}, kDt);
     g_max_ << 3e-8, 2e-7, 6e-7, 0, 0, 0, 0;
   }
@@ -102,7 +104,7 @@ class DesignModelRun {
   const model::BenchState<double>& truth() const { return x_; }
 
  private:
-  model::BenchParameters<double> bench_ = test_bench();
+  model::BenchParameters<double> bench_;
   estimation::EkfTuning<double> tuning_ = design_tuning();
   Random rng_;
   model::BenchState<double> x_;

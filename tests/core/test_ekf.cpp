@@ -211,10 +211,9 @@ TEST(Ekf, GateRejectsAnOutlierAndLeavesTheEstimate) {
 
 // One run of the design model with the filter alongside; NEES at the end.
 template <typename T>
-double final_nees(unsigned seed, double seconds) {
+double final_nees(unsigned seed, double seconds, const estimation::EkfTuning<T>& tuning = test::design_tuning<T>()) {
   test::DesignModelRun run(seed, 60.0);
   const auto bench = run.bench().cast<T>();
-  const auto tuning = test::design_tuning<T>();
   estimation::Ekf<T> ekf;
   ekf.initialize(bench, run.measure().template cast<T>(), 0x7F, test::DesignModelRun::sigmas<T>(), tuning);
   const long steps = std::lround(seconds / kDt);
@@ -238,6 +237,28 @@ TEST(Ekf, NormalisedEstimationErrorIsChiSquareOnTheDesignModel) {
   const double lo = test::chi_square_quantile(7.0 * kRuns, -1.959964) / kRuns;
   const double hi = test::chi_square_quantile(7.0 * kRuns, 1.959964) / kRuns;
   RecordProperty("anees", std::to_string(anees) + " in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  EXPECT_GT(anees, lo);
+  EXPECT_LT(anees, hi);
+}
+
+// The same with the path conductance scales estimated as shipped (prior σ
+// 0.3, walk 0.02/√s; the design model's resistances are the configured
+// ones): learning three more states must not make the bench's seven
+// over-confident.
+TEST(Ekf, NormalisedEstimationErrorIsChiSquareWithTheResistancesEstimated) {
+  constexpr int kRuns = 50;
+  auto tuning = test::design_tuning<double>();
+  tuning.path_conductance_prior_sigma = 0.3;
+  tuning.path_conductance_walk_per_sqrt_s = 0.02;
+  tuning.path_conductance_min = 0.05;
+  tuning.path_conductance_max = 20.0;
+  double sum = 0.0;
+  for (int run = 0; run < kRuns; ++run) sum += final_nees<double>(1000u + unsigned(run), 20.0, tuning);
+  const double anees = sum / kRuns;
+  const double lo = test::chi_square_quantile(7.0 * kRuns, -1.959964) / kRuns;
+  const double hi = test::chi_square_quantile(7.0 * kRuns, 1.959964) / kRuns;
+  RecordProperty("anees", std::to_string(anees) + " in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  std::printf("ANEES with the resistances estimated: %f in [%f, %f]\n", anees, lo, hi);
   EXPECT_GT(anees, lo);
   EXPECT_LT(anees, hi);
 }

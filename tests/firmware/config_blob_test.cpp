@@ -31,23 +31,23 @@ std::uint32_t le32(const Blob& b, std::size_t at) {
 TEST(ConfigBlob, HeaderPayloadAndCrcAreWhereTheFormatSays) {
   const config::Config c = pv_config();
   const Blob blob = encode_blob(c);
-  ASSERT_EQ(blob.size(), 727u);
-  EXPECT_EQ(config::kPayloadSize, 717u);
+  ASSERT_EQ(blob.size(), 743u);
+  EXPECT_EQ(config::kPayloadSize, 733u);
   EXPECT_EQ(std::string(blob.begin(), blob.begin() + 4), "HMCG") << "magic, little-endian";
-  EXPECT_EQ(le16(blob, 4), 1u) << "format version";
-  EXPECT_EQ(le16(blob, 6), 727u) << "blob_length counts the whole blob";
+  EXPECT_EQ(le16(blob, 4), 2u) << "format version";
+  EXPECT_EQ(le16(blob, 6), 743u) << "blob_length counts the whole blob";
   EXPECT_EQ(le32(blob, 8), std::bit_cast<std::uint32_t>(c.bench.gas_constant_j_per_kg_k)) << "first payload field";
-  EXPECT_EQ(le16(blob, 8 + 717 - 4), c.safety.max_missing_steps) << "the u16 before the last";
-  EXPECT_EQ(le16(blob, 8 + 717 - 2), c.safety.max_rejected_steps) << "last payload field";
-  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(725));
-  EXPECT_EQ(le16(blob, 725), crc) << "CRC-16 of everything before it, little-endian";
+  EXPECT_EQ(le16(blob, 8 + 733 - 4), c.safety.max_missing_steps) << "the u16 before the last";
+  EXPECT_EQ(le16(blob, 8 + 733 - 2), c.safety.max_rejected_steps) << "last payload field";
+  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(741));
+  EXPECT_EQ(le16(blob, 741), crc) << "CRC-16 of everything before it, little-endian";
 }
 
 TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
   const config::Config c = pv_config();
   const Blob original = encode_blob_unchecked(c);
   const auto fields = flatten(c);
-  ASSERT_EQ(fields.size(), 188u) << "scalars of ControlConfig<float>, arrays element by element";
+  ASSERT_EQ(fields.size(), 192u) << "scalars of ControlConfig<float>, arrays element by element";
 
   // Change one scalar at a time: exactly its own bytes change, and each
   // field's bytes come after the previous field's.
@@ -94,7 +94,7 @@ TEST(ConfigBlob, RoundTripIsBitExact) {
   ASSERT_TRUE(result.ok()) << describe(result.error);
   EXPECT_TRUE(same_bits(decoded, original));
   EXPECT_EQ(encode_blob(decoded), blob);
-  EXPECT_EQ(result.crc, le16(blob, 725));
+  EXPECT_EQ(result.crc, le16(blob, 741));
 }
 
 TEST(ConfigBlob, RoundTripKeepsAwkwardButValidFloatsBitForBit) {
@@ -143,14 +143,15 @@ TEST(ConfigBlob, HeaderProblemsAreNamedInCheckOrder) {
     return decode_error_of(b);
   };
   EXPECT_EQ(with([](Blob& b) { b.resize(7); }).error, BlobError::too_short);
-  EXPECT_EQ(with([](Blob& b) { b.resize(726); }).error, BlobError::too_short);
+  EXPECT_EQ(with([](Blob& b) { b.resize(742); }).error, BlobError::too_short);
   EXPECT_EQ(with([](Blob& b) { b[0] = 'X'; }).error, BlobError::bad_magic);
   EXPECT_EQ(with([](Blob& b) { std::fill(b.begin(), b.end(), 0xFF); }).error, BlobError::bad_magic)
       << "erased flash";
-  EXPECT_EQ(with([](Blob& b) { b[4] = 2; }).error, BlobError::unsupported_format_version);
+  EXPECT_EQ(with([](Blob& b) { b[4] = 1; }).error, BlobError::unsupported_format_version) << "the previous format";
+  EXPECT_EQ(with([](Blob& b) { b[4] = 3; }).error, BlobError::unsupported_format_version);
   EXPECT_EQ(with([](Blob& b) { b[6] = static_cast<std::uint8_t>(b[6] + 1); }).error, BlobError::bad_length);
   EXPECT_EQ(with([](Blob& b) { b[100] ^= 0x10; }).error, BlobError::crc_mismatch);
-  EXPECT_EQ(with([](Blob& b) { b[725] ^= 0x01; }).error, BlobError::crc_mismatch);
+  EXPECT_EQ(with([](Blob& b) { b[741] ^= 0x01; }).error, BlobError::crc_mismatch);
   EXPECT_TRUE(with([](Blob& b) { b.push_back(0xAA); }).ok()) << "trailing bytes (rest of a flash slot) are ignored";
   for (const auto& e : {with([](Blob& b) { b[0] = 'X'; }), with([](Blob& b) { b[100] ^= 0x10; })}) {
     EXPECT_EQ(e.field, Field::none) << "header problems name no field";

@@ -7,7 +7,7 @@ usage: check_replay.py HMCL_REPLAY LOG --board NAME --periods N
 
 The board is checked twice: in the log itself (its first frame must be a
 Hello whose board_id is NAME's, decoded here from docs/formats.md
-independently of hmcl-replay: COBS, version 1, type 0x07, CRC-16/CCITT-FALSE,
+independently of hmcl-replay: COBS, version 2, type 0x07, CRC-16/CCITT-FALSE,
 board_id at payload offset 7) and in hmcl-replay's --summary ("board").
 Exit 0 when all holds, 1 otherwise (each reason printed).
 """
@@ -54,8 +54,8 @@ def hello_board_id(log_path):
     frame = cobs_decode(head[:head.index(0)])
     if len(frame) != HEADER + 8 + CRC:
         raise ValueError(f"first frame is {len(frame)} bytes, a Hello is {HEADER + 8 + CRC}")
-    if frame[0] != 1 or frame[1] != HELLO:
-        raise ValueError(f"first frame is version {frame[0]} type 0x{frame[1]:02X}, not a version-1 Hello")
+    if frame[0] != 2 or frame[1] != HELLO:
+        raise ValueError(f"first frame is version {frame[0]} type 0x{frame[1]:02X}, not a version-2 Hello")
     if crc16_ccitt_false(frame[:-CRC]) != frame[-2] | frame[-1] << 8:
         raise ValueError("first frame's CRC does not match")
     return frame[HEADER + 7]

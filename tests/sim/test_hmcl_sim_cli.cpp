@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_test_support.hpp"
+#include "csv_table.hpp"
 
 namespace {
 
@@ -54,6 +56,24 @@ class ScratchDir {
 nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
+}
+
+// A run with a summary: what hmcl-sim printed, and the summary (null unless it exited 0).
+struct SummaryRun {
+  Result result;
+  nlohmann::json summary;
+};
+SummaryRun run_with_summary(const std::string& args) {
+  ScratchDir dir;
+  SummaryRun r{run(args + " --summary " + dir.file("s.json")), {}};
+  if (r.result.exit_code == 0) r.summary = read_json(dir.file("s.json"));
+  return r;
+}
+
+// What a program printed from `start` to the end of that line; empty if it never printed `start`.
+std::string line_from(const std::string& output, const std::string& start) {
+  const auto at = output.find(start);
+  return at == std::string::npos ? std::string() : output.substr(at, output.find('\n', at) - at);
 }
 
 // Short, open-loop runs: these tests are about the command line, not the physics.
@@ -130,9 +150,120 @@ TEST(HmclSimCli, CsvHeaderNamesEachColumnWithItsUnit) {
   EXPECT_NE(header.find("p_lv_mmhg"), std::string::npos);
   EXPECT_NE(header.find("v_lv_ml"), std::string::npos);
   EXPECT_NE(header.find("g2_kg_per_pa_s"), std::string::npos);
+  for (const char* resistance : {"r_ao_dyn_s_cm5", "r_sys_dyn_s_cm5", "r_mitral_dyn_s_cm5", "r_ao_estimate_dyn_s_cm5",
+                                 "r_sys_estimate_dyn_s_cm5", "r_mitral_estimate_dyn_s_cm5", "model_disagreement"}) {
+    EXPECT_NE(header.find(resistance), std::string::npos) << resistance;
+  }
   int rows = 0;
   for (std::string line; std::getline(in, line);) ++rows;
   EXPECT_EQ(rows, 3000);  // one per 1 ms control period
+  // The open loop has no estimator: its estimates are nan, the bench's values are not.
+  for (const double r : hmcl::test::csv_column(dir.file("c.csv"), "r_sys_estimate_dyn_s_cm5")) ASSERT_TRUE(std::isnan(r));
+  for (const double r : hmcl::test::csv_column(dir.file("c.csv"), "r_sys_dyn_s_cm5")) ASSERT_EQ(r, 1500.0);
+}
+
+// The summary gives the bench's true resistances (factor × configured), the
+// estimator's means over the summary beats, and how long each authority
+// limit held; the console says the same.
+TEST(HmclSimCli, SummaryHasTheTrueAndEstimatedResistances) {
+  const auto [r, s] = run_with_summary("--scenario pv --duration 8 --set summary_beats=3 --set plant.r_sys_factor=1.2 "
+                                       "--set plant.r_mitral_factor=0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const struct {
+    const char* bench;
+    const char* estimate;
+    double value;
+  } resistances[] = {{"r_ao_dyn_s_cm5", "r_ao_estimate_mean_dyn_s_cm5", 34.0},
+                     {"r_sys_dyn_s_cm5", "r_sys_estimate_mean_dyn_s_cm5", 1800.0},
+                     {"r_mitral_dyn_s_cm5", "r_mitral_estimate_mean_dyn_s_cm5", 33.33}};
+  for (const auto& resistance : resistances) {
+    EXPECT_NEAR(s[resistance.bench].get<double>(), resistance.value, 1e-9) << resistance.bench;
+    ASSERT_TRUE(s[resistance.estimate].is_number()) << resistance.estimate;
+    EXPECT_NEAR(s[resistance.estimate].get<double>(), resistance.value, 0.05 * resistance.value) << resistance.estimate;
+  }
+  for (const char* fraction : {"fill_limited_fraction", "eject_limited_fraction", "supply_limited_fraction"}) {
+    ASSERT_TRUE(s[fraction].is_number()) << fraction;
+    EXPECT_GE(s[fraction].get<double>(), 0.0) << fraction;
+    EXPECT_LE(s[fraction].get<double>(), 1.0) << fraction;
+  }
+  EXPECT_TRUE(s["model_disagreement_steps"].is_number_integer());
+  EXPECT_NE(r.output.find("R estimated (mean) / bench: R_AO"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" / 1800   R_mitral "), std::string::npos) << r.output;
+}
+
+// A P1 target of 80 mmHg cannot push P_LV up to the aortic pressure the
+// beat needs: the summary names the eject limit and the setting that lifts
+// it, and so does the console. The PV bench at 160 mmHg has no limit.
+TEST(HmclSimCli, AuthorityLimitIsNamedWithItsRemedy) {
+  const std::string args = "--scenario pv --duration 8 --set summary_beats=3";
+  const auto [limited, s] = run_with_summary(args + " --set p1_ref_mmhg=80");
+  ASSERT_EQ(limited.exit_code, 0) << limited.output;
+  EXPECT_EQ(s["authority_limit"], "eject_limited");
+  EXPECT_GE(s["eject_limited_fraction"].get<double>(), 0.02);
+  EXPECT_NE(s["authority_hint"].get<std::string>().find("p1_ref_mmhg"), std::string::npos) << s["authority_hint"];
+  const std::string line = line_from(limited.output, "authority limit: eject_limited ");
+  EXPECT_NE(line.find("% of the summary beats — raise p1_ref_mmhg"), std::string::npos) << limited.output;
+
+  const auto [free, free_summary] = run_with_summary(args);
+  ASSERT_EQ(free.exit_code, 0) << free.output;
+  EXPECT_TRUE(free_summary["authority_limit"].is_null()) << free_summary["authority_limit"];
+  EXPECT_TRUE(free_summary["authority_hint"].is_null()) << free_summary["authority_hint"];
+  EXPECT_EQ(free.output.find("authority limit"), std::string::npos) << free.output;
+}
+
+// Each sweep rate has its own limits: 120 bpm cannot fill the LV in time.
+TEST(HmclSimCli, SweepRunsNameTheirOwnAuthorityLimit) {
+  const auto [r, s] =
+      run_with_summary("--scenario hr --duration 8 --set summary_beats=3 --set 'sweep.heart_rates_bpm=[60,120]'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_EQ(s["sweep"].size(), 2u);
+  EXPECT_TRUE(s["sweep"][0]["authority_limit"].is_null()) << s["sweep"][0]["authority_limit"];
+  EXPECT_EQ(s["sweep"][1]["authority_limit"], "fill_limited");
+  EXPECT_NE(s["sweep"][1]["authority_hint"].get<std::string>().find("initial.la_gas_mmhg"), std::string::npos);
+  EXPECT_GT(s["sweep"][1]["fill_limited_fraction"].get<double>(), s["sweep"][1]["eject_limited_fraction"].get<double>());
+  EXPECT_NE(line_from(r.output, "sweep   120 bpm:").find("fill_limited"), std::string::npos) << r.output;
+}
+
+// Figure 5: a clamp turned at 6 s; the summary beats are after it, with the
+// bench's new resistance and the estimator's within 5 % of it.
+TEST(HmclSimCli, StepScenariosEndAtTheSteppedResistance) {
+  const struct {
+    const char* name;
+    const char* bench;
+    const char* estimate;
+    double after;
+  } steps[] = {{"as-step", "r_ao_dyn_s_cm5", "r_ao_estimate_mean_dyn_s_cm5", 144.0},
+               {"svr-step", "r_sys_dyn_s_cm5", "r_sys_estimate_mean_dyn_s_cm5", 2500.0}};
+  for (const auto& step : steps) {
+    const auto [r, s] = run_with_summary(std::string("--scenario ") + step.name + " --quiet");
+    ASSERT_EQ(r.exit_code, 0) << step.name << "\n" << r.output;
+    EXPECT_EQ(s["scenario"], step.name);
+    EXPECT_EQ(s[step.bench], step.after) << step.name;
+    EXPECT_NEAR(s[step.estimate].get<double>(), step.after, 0.05 * step.after) << step.name;
+  }
+  const Result help = run("--help");
+  EXPECT_NE(help.output.find("as-step|svr-step"), std::string::npos) << help.output;
+}
+
+// With an estimator the plot gains a row: the resistances, bench and estimated.
+TEST(HmclSimCli, PlotShowsResistancesWhenThereAreEstimates) {
+  ScratchDir dir;
+  // A PNG's height is the big-endian u32 at bytes 20..23 (IHDR).
+  const auto png_height = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::array<unsigned char, 24> head{};
+    in.read(reinterpret_cast<char*>(head.data()), head.size());
+    return (unsigned(head[20]) << 24) | (unsigned(head[21]) << 16) | (unsigned(head[22]) << 8) | unsigned(head[23]);
+  };
+  const Result closed = run("--scenario pv --duration 3 --set summary_beats=2 --quiet --plot " + dir.file("c.png"));
+  if (closed.exit_code == 4) {  // matplotlib missing: nothing to look at
+    EXPECT_NE(closed.output.find("matplotlib"), std::string::npos) << closed.output;
+    return;
+  }
+  ASSERT_EQ(closed.exit_code, 0) << closed.output;
+  const Result open = run("--scenario pv" + kFast + " --plot " + dir.file("o.png"));
+  ASSERT_EQ(open.exit_code, 0) << open.output;
+  EXPECT_GT(png_height(dir.file("c.png")), png_height(dir.file("o.png")));
 }
 
 struct BadInput {
@@ -228,6 +359,34 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
       {"output over the scenario file", scenario + " --log " + scenario, "the scenario file"},
       {"missing firmware image", "--scenario pv --target qemu --image /nonexistent.elf", "/nonexistent.elf"},
       {"missing serial port", "--scenario pv --target serial:/nonexistent-port", "/nonexistent-port"},
+      // Just past each end of the ranges (the ends themselves: RunSummaryLimits.EveryNewKeyTakesBothEndsOfItsRange).
+      {"R_AO factor too low", "--scenario pv --set plant.r_ao_factor=0.049", "plant.r_ao_factor' = 0.049"},
+      {"R_AO factor too high", "--scenario pv --set plant.r_ao_factor=20.001", "plant.r_ao_factor' = 20.001"},
+      {"R_sys factor too low", "--scenario pv --set plant.r_sys_factor=0.049", "plant.r_sys_factor' = 0.049"},
+      {"R_sys factor too high", "--scenario pv --set plant.r_sys_factor=20.001", "plant.r_sys_factor' = 20.001"},
+      {"R_mitral factor too low", "--scenario pv --set plant.r_mitral_factor=0.049", "plant.r_mitral_factor' = 0.049"},
+      {"R_mitral factor too high", "--scenario pv --set plant.r_mitral_factor=20.001",
+       "plant.r_mitral_factor' = 20.001"},
+      {"valve map error too low", "--scenario pv --set plant.valve_map_error_percent=-50.001",
+       "plant.valve_map_error_percent' = -50.001"},
+      {"valve map error too high", "--scenario pv --set plant.valve_map_error_percent=100.001",
+       "plant.valve_map_error_percent' = 100.001"},
+      {"conductance prior negative", "--scenario pv --set ekf.path_conductance_prior_sigma=-0.001",
+       "ekf.path_conductance_prior_sigma' = -0.001"},
+      {"conductance prior too wide", "--scenario pv --set ekf.path_conductance_prior_sigma=10.001",
+       "ekf.path_conductance_prior_sigma' = 10.001"},
+      {"conductance walk negative", "--scenario pv --set ekf.path_conductance_walk_per_sqrt_s=-0.001",
+       "ekf.path_conductance_walk_per_sqrt_s' = -0.001"},
+      {"conductance walk too fast", "--scenario pv --set ekf.path_conductance_walk_per_sqrt_s=10.001",
+       "ekf.path_conductance_walk_per_sqrt_s' = 10.001"},
+      {"conductance floor too low", "--scenario pv --set ekf.path_conductance_min=0.000999",
+       "ekf.path_conductance_min' = 0.000999"},
+      {"conductance floor above 1", "--scenario pv --set ekf.path_conductance_min=1.001",
+       "ekf.path_conductance_min' = 1.001"},
+      {"conductance ceiling below 1", "--scenario pv --set ekf.path_conductance_max=0.999",
+       "ekf.path_conductance_max' = 0.999"},
+      {"conductance ceiling too high", "--scenario pv --set ekf.path_conductance_max=1000.001",
+       "ekf.path_conductance_max' = 1000.001"},
   };
   for (const auto& c : cases) {
     const std::string outputs = " --csv " + dir.file("out.csv") + " --summary " + dir.file("out.json") +
@@ -308,9 +467,13 @@ TEST(HmclSimCli, FaultedRunWritesNullForWhatWasNotMeasured) {
   EXPECT_NE(r.output.find("the run at 60 bpm (overpressure)"), std::string::npos) << r.output;
   const auto s = read_json(dir.file("s.json"));
   EXPECT_EQ(s["beats"], 0);
-  for (const char* figure : {"p_lv_max_mmhg", "p_ao_min_mmhg", "p_la_mean_mmhg", "v_lv_max_ml", "sv_ml", "co_l_min"}) {
+  for (const char* figure : {"p_lv_max_mmhg", "p_ao_min_mmhg", "p_la_mean_mmhg", "v_lv_max_ml", "sv_ml", "co_l_min",
+                             "fill_limited_fraction", "eject_limited_fraction", "supply_limited_fraction",
+                             "r_ao_estimate_mean_dyn_s_cm5", "r_sys_estimate_mean_dyn_s_cm5",
+                             "r_mitral_estimate_mean_dyn_s_cm5", "authority_limit", "authority_hint"}) {
     EXPECT_TRUE(s[figure].is_null()) << figure << " = " << s[figure];
   }
+  EXPECT_EQ(s["r_mitral_dyn_s_cm5"], 66.66);  // the bench was there, measured or not
   EXPECT_TRUE(s["first_fault_s"].is_number());
 }
 

@@ -37,7 +37,7 @@ Bytes with_payload(Bytes head, std::size_t payload_bytes, std::uint8_t fill = 0x
 TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(SensorSample::kPayloadSize, 7u * 2 + 1);
   EXPECT_EQ(ValveCommand::kPayloadSize, 7u * 2 + 7 * 4 + 2 + 2 + 4);
-  EXPECT_EQ(Telemetry::kPayloadSize, 10u * 4 + 2 + 2 + 4);
+  EXPECT_EQ(Telemetry::kPayloadSize, 10u * 4 + 2 + 2 + 4 + 3 * 4);
   EXPECT_EQ(Command::kPayloadSize, 1u + 4);
   EXPECT_EQ(CommandAck::kPayloadSize, 1u + 1 + 4);
   EXPECT_EQ(FaultRecord::kPayloadSize, 1u + 8 * 4);
@@ -45,11 +45,11 @@ TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(ConfigChunk::kPayloadSize, 2u + 2 + 1 + kConfigChunkDataSize);
   EXPECT_EQ(ConfigAck::kPayloadSize, 1u + 1 + 1 + 1 + 2 + 2);
   EXPECT_EQ(kConfigChunkDataSize, 45u);
-  EXPECT_EQ(kMaxPayloadSize, ValveCommand::kPayloadSize) << "ConfigChunk is as large as ValveCommand, not larger";
-  EXPECT_EQ(kMaxPayloadSize, ConfigChunk::kPayloadSize);
-  EXPECT_EQ(kMaxUnstuffedFrameSize, 58u);
-  EXPECT_EQ(kMaxStuffedFrameSize, 59u);
-  EXPECT_EQ(kMaxFrameSize, 60u);
+  EXPECT_EQ(ConfigChunk::kPayloadSize, ValveCommand::kPayloadSize) << "ConfigChunk is as large as ValveCommand";
+  EXPECT_EQ(kMaxPayloadSize, Telemetry::kPayloadSize) << "Telemetry, with the resistance estimates, is the largest";
+  EXPECT_EQ(kMaxUnstuffedFrameSize, 68u);
+  EXPECT_EQ(kMaxStuffedFrameSize, 69u);
+  EXPECT_EQ(kMaxFrameSize, 70u);
   EXPECT_EQ(kFrameSizeOf<Command>, 15u);
   EXPECT_EQ(kFrameSizeOf<ConfigChunk>, 60u);
   EXPECT_EQ(kFrameSizeOf<ConfigAck>, 18u);
@@ -145,7 +145,7 @@ TEST(Frames, SpecialFloatBitsArePreservedExactly) {
 // offset (6) for the field checks.
 void expect_envelope(const Bytes& raw, MessageType type, std::uint32_t sequence, std::size_t payload) {
   ASSERT_EQ(raw.size(), 6 + payload + 2);
-  EXPECT_EQ(raw[0], 1) << "version";
+  EXPECT_EQ(raw[0], kProtocolVersion) << "version";
   EXPECT_EQ(raw[1], static_cast<std::uint8_t>(type)) << "type";
   EXPECT_EQ(le32(raw, 2), sequence) << "sequence LE at 2";
   EXPECT_EQ(le16(raw, raw.size() - 2), crc16::compute(std::span(raw).first(raw.size() - 2))) << "crc LE at end";
@@ -198,8 +198,11 @@ TEST(WireLayout, Telemetry) {
   m.status = 0x0101;
   m.fault_code = 0x0203;
   m.step_cycles_max = 7999;
+  m.r_ao_estimate_dyn_s_cm5 = 34.5f;
+  m.r_sys_estimate_dyn_s_cm5 = 1499.0f;
+  m.r_mitral_estimate_dyn_s_cm5 = 66.5f;
   const Bytes raw = test::unstuff(test::wire_frame(m, 0xFFFFFFFFu));
-  expect_envelope(raw, MessageType::telemetry, 0xFFFFFFFFu, 48);
+  expect_envelope(raw, MessageType::telemetry, 0xFFFFFFFFu, 60);
   const float floats[] = {m.time_s,    m.v_lv_estimate_ml, m.v_ref_ml,  m.p1_mmhg,
                           m.p_lv_mmhg, m.p_lv_gas_mmhg,    m.p_ao_mmhg, m.p_la_mmhg,
                           m.collective_capacitance_mg_per_mmhg, m.heart_rate_bpm};
@@ -207,6 +210,9 @@ TEST(WireLayout, Telemetry) {
   EXPECT_EQ(le16(raw, P + 40), 0x0101);
   EXPECT_EQ(le16(raw, P + 42), 0x0203);
   EXPECT_EQ(le32(raw, P + 44), 7999u);
+  EXPECT_EQ(le32(raw, P + 48), bits(m.r_ao_estimate_dyn_s_cm5));
+  EXPECT_EQ(le32(raw, P + 52), bits(m.r_sys_estimate_dyn_s_cm5));
+  EXPECT_EQ(le32(raw, P + 56), bits(m.r_mitral_estimate_dyn_s_cm5));
 }
 
 TEST(WireLayout, CommandAndAck) {
@@ -244,7 +250,7 @@ TEST(WireLayout, Hello) {
   const Bytes raw = test::unstuff(test::wire_frame(m, 0));
   expect_envelope(raw, MessageType::hello, 0, 8);
   EXPECT_EQ(le32(raw, P + 0), 0x00010002u);
-  EXPECT_EQ(raw[P + 4], 1);
+  EXPECT_EQ(raw[P + 4], kProtocolVersion);
   EXPECT_EQ(le16(raw, P + 5), 0xC1C2);
   EXPECT_EQ(raw[P + 7], 1);
 }
@@ -334,20 +340,20 @@ TYPED_TEST(FrameRoundTrip, EveryTruncationIsRejected) {
 // ---- intact frames this version must refuse ----------------------------------
 
 TEST(Frames, WrongVersionIsUnsupportedVersion) {
-  for (const std::uint8_t version : std::array<std::uint8_t, 4>{0x00, 0x02, 0x80, 0xFF}) {
+  for (const std::uint8_t version : std::array<std::uint8_t, 4>{0x00, 0x01, 0x80, 0xFF}) {
     const Bytes frame = test::seal(with_payload(test::header(version, 0x04, 77), Command::kPayloadSize));
     const DecodeResult r = decode(frame);
     EXPECT_EQ(r.error, FrameError::unsupported_version) << "version " << int(version);
     EXPECT_EQ(r.version, version) << "the rejected version is reported";
     EXPECT_EQ(r.message.sequence, 77u);
   }
-  // The same frame with version 1 is accepted: the test above is not vacuous.
-  EXPECT_TRUE(decode(test::seal(with_payload(test::header(1, 0x04, 77), Command::kPayloadSize))).ok());
+  // The same frame with this version is accepted: the test above is not vacuous.
+  EXPECT_TRUE(decode(test::seal(with_payload(test::header(kProtocolVersion, 0x04, 77), Command::kPayloadSize))).ok());
 }
 
 TEST(Frames, UnknownTypeIsUnknownType) {
   for (const std::uint8_t type : std::array<std::uint8_t, 4>{0x00, 0x0A, 0x7F, 0xFF}) {
-    const DecodeResult r = decode(test::seal(with_payload(test::header(1, type, 5), 5)));
+    const DecodeResult r = decode(test::seal(with_payload(test::header(kProtocolVersion, type, 5), 5)));
     EXPECT_EQ(r.error, FrameError::unknown_type) << "type " << int(type);
     EXPECT_EQ(static_cast<std::uint8_t>(r.message.type), type);
   }
@@ -357,10 +363,10 @@ TEST(Frames, WrongPayloadLengthIsBadLengthForType) {
   std::size_t checked = 0;
   for (std::uint8_t type = 0x01; type <= 0x09; ++type) {
     const std::size_t right = payload_size(static_cast<MessageType>(type));
-    EXPECT_TRUE(decode(test::seal(with_payload(test::header(1, type, 1), right))).ok()) << "type " << int(type);
+    EXPECT_TRUE(decode(test::seal(with_payload(test::header(kProtocolVersion, type, 1), right))).ok()) << "type " << int(type);
     for (const std::size_t wrong : {std::size_t{0}, right - 1, right + 1, kMaxPayloadSize, std::size_t{1}}) {
       if (wrong == right) continue;
-      const Bytes unstuffed_without_crc = with_payload(test::header(1, type, 1), wrong);
+      const Bytes unstuffed_without_crc = with_payload(test::header(kProtocolVersion, type, 1), wrong);
       const DecodeResult r = decode(test::seal(unstuffed_without_crc));
       if (kHeaderSize + wrong + kCrcSize > kMaxUnstuffedFrameSize) {
         // Longer than the longest frame: rejected before it is even unstuffed.
@@ -386,9 +392,11 @@ TEST(Frames, TooShortForHeaderAndCrc) {
 TEST(Frames, EmptyAndOverlongFrames) {
   EXPECT_EQ(decode(Bytes{}).error, FrameError::empty_frame);
   EXPECT_EQ(decode(Bytes{0x00}).error, FrameError::empty_frame);
-  EXPECT_EQ(decode(Bytes(kMaxStuffedFrameSize + 1, 0x3B)).error, FrameError::frame_too_long);
+  // A run of code bytes equal to the frame's length is valid COBS.
+  const auto code = static_cast<std::uint8_t>(kMaxStuffedFrameSize);
+  EXPECT_EQ(decode(Bytes(kMaxStuffedFrameSize + 1, code)).error, FrameError::frame_too_long);
   // One byte shorter is a candidate frame (here: corrupt, not too long).
-  EXPECT_EQ(decode(Bytes(kMaxStuffedFrameSize, 0x3B)).error, FrameError::crc_mismatch);
+  EXPECT_EQ(decode(Bytes(kMaxStuffedFrameSize, code)).error, FrameError::crc_mismatch);
 }
 
 TEST(Frames, DecodeTakesFramesWithOrWithoutDelimiter) {
@@ -464,7 +472,9 @@ TEST(Frames, StatusBitsAreDistinctAndNamed) {
                                  status_bits::kFaultLatched,   status_bits::kSensorFault,
                                  status_bits::kEstimatorFault, status_bits::kOverrun,
                                  status_bits::kWatchdogResetSeen, status_bits::kConfigFallback,
-                                 status_bits::kLockstep,       status_bits::kOutputSaturated};
+                                 status_bits::kLockstep,       status_bits::kOutputSaturated,
+                                 status_bits::kFillLimited,    status_bits::kEjectLimited,
+                                 status_bits::kSupplyLimited,  status_bits::kModelDisagreement};
   std::uint16_t all = 0;
   for (std::size_t i = 0; i < std::size(flags); ++i) {
     EXPECT_EQ(std::popcount(flags[i]), 1);

@@ -119,14 +119,15 @@ TEST(StreamDecoder, OversizeFrameIsReportedOnceThenResynchronises) {
 TEST(StreamDecoder, RejectedIntactFramesDoNotDisturbTheNext) {
   Receiver rx;
   Bytes stream;
-  append(stream, test::seal(test::header(2, 0x04, 1)));  // wrong version (with any payload)
-  Bytes v2 = test::header(2, 0x04, 1);
-  v2.insert(v2.end(), 5, 0x01);
-  append(stream, test::seal(v2));
-  Bytes unknown = test::header(1, 0x0A, 2);
+  const auto next_version = static_cast<std::uint8_t>(kProtocolVersion + 1);
+  append(stream, test::seal(test::header(next_version, 0x04, 1)));  // wrong version (with any payload)
+  Bytes v_next = test::header(next_version, 0x04, 1);
+  v_next.insert(v_next.end(), 5, 0x01);
+  append(stream, test::seal(v_next));
+  Bytes unknown = test::header(kProtocolVersion, 0x0A, 2);
   unknown.insert(unknown.end(), 5, 0x01);
   append(stream, test::seal(unknown));
-  Bytes short_command = test::header(1, 0x04, 3);
+  Bytes short_command = test::header(kProtocolVersion, 0x04, 3);
   short_command.insert(short_command.end(), 4, 0x01);
   append(stream, test::seal(short_command));
   append(stream, test::wire_frame(Command{CommandCode::stop, 0.0f}, 4));

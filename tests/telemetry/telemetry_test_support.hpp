@@ -97,6 +97,9 @@ template <> inline Telemetry random_message<Telemetry>(TestRng& rng) {
   m.status = rng.u16();
   m.fault_code = rng.u16();
   m.step_cycles_max = rng.u32();
+  m.r_ao_estimate_dyn_s_cm5 = rng.f32();
+  m.r_sys_estimate_dyn_s_cm5 = rng.f32();
+  m.r_mitral_estimate_dyn_s_cm5 = rng.f32();
   return m;
 }
 template <> inline Command random_message<Command>(TestRng& rng) {

@@ -52,11 +52,11 @@ namespace hmcl::config {
 using Config = control::ControlConfig<float>;
 
 inline constexpr std::uint32_t kBlobMagic = 0x4743'4D48;  // bytes 'H' 'M' 'C' 'G' on the wire
-inline constexpr std::uint16_t kFormatVersion = 1;
+inline constexpr std::uint16_t kFormatVersion = 2;
 inline constexpr std::size_t kBlobHeaderSize = 8;  // magic, format_version, blob_length
 inline constexpr std::size_t kBlobCrcSize = 2;
 
-// Payload bytes of format version 1, group by group (docs/formats.md):
+// Payload bytes of format version 2, group by group (docs/formats.md):
 inline constexpr std::size_t kPayloadSize =
     16 * 4                                                   // bench: 16 floats
     + 4                                                      // control_period_s
@@ -66,7 +66,7 @@ inline constexpr std::size_t kPayloadSize =
     io::kMaxPressurePoints * io::kMaxCurrentPoints * 4       // valve_characteristic
     + model::kGasValveCount * (4 + 4 + 2)                    // valves
     + model::kGasValveCount * 4                              // cushion_conductances
-    + 4 * 4 + 3 * 4 + 4 + 4                                  // ekf
+    + 4 * 4 + 3 * 4 + 4 + 4 + 4 * 4                          // ekf
     + 5 * 4                                                  // reference
     + 4                                                      // p1_ref_gauge_pa
     + 1                                                      // controller
@@ -135,6 +135,10 @@ enum class Field : std::uint8_t {
   ekf_prior_liquid_m3,
   ekf_prior_liquid_sigma_m3,
   ekf_innovation_gate_sigma,
+  ekf_path_conductance_prior_sigma,
+  ekf_path_conductance_walk_per_sqrt_s,
+  ekf_path_conductance_min,
+  ekf_path_conductance_max,
   reference_heart_rate_bpm,
   reference_v_max_m3,
   reference_v_min_m3,
@@ -243,6 +247,10 @@ struct DecodeError {
     case Field::ekf_prior_liquid_m3: return "ekf.prior_liquid_m3";
     case Field::ekf_prior_liquid_sigma_m3: return "ekf.prior_liquid_sigma_m3";
     case Field::ekf_innovation_gate_sigma: return "ekf.innovation_gate_sigma";
+    case Field::ekf_path_conductance_prior_sigma: return "ekf.path_conductance_prior_sigma";
+    case Field::ekf_path_conductance_walk_per_sqrt_s: return "ekf.path_conductance_walk_per_sqrt_s";
+    case Field::ekf_path_conductance_min: return "ekf.path_conductance_min";
+    case Field::ekf_path_conductance_max: return "ekf.path_conductance_max";
     case Field::reference_heart_rate_bpm: return "reference.heart_rate_bpm";
     case Field::reference_v_max_m3: return "reference.v_max_m3";
     case Field::reference_v_min_m3: return "reference.v_min_m3";
@@ -394,7 +402,8 @@ template <class C, class Visitor>
   }
 
   {
-    auto& [gas_flow_relative, gas_flow_floor, liquid_flow, gas_mass_drift, prior_liquid, prior_sigma, gate] = ekf;
+    auto& [gas_flow_relative, gas_flow_floor, liquid_flow, gas_mass_drift, prior_liquid, prior_sigma, gate,
+           path_prior_sigma, path_walk, path_min, path_max] = ekf;
     visit(Field::ekf_gas_flow_relative, 0, gas_flow_relative);
     visit(Field::ekf_gas_flow_floor_kg_per_s, 0, gas_flow_floor);
     visit(Field::ekf_liquid_flow_m3_per_s, 0, liquid_flow);
@@ -404,6 +413,10 @@ template <class C, class Visitor>
     }
     visit(Field::ekf_prior_liquid_sigma_m3, 0, prior_sigma);
     visit(Field::ekf_innovation_gate_sigma, 0, gate);
+    visit(Field::ekf_path_conductance_prior_sigma, 0, path_prior_sigma);
+    visit(Field::ekf_path_conductance_walk_per_sqrt_s, 0, path_walk);
+    visit(Field::ekf_path_conductance_min, 0, path_min);
+    visit(Field::ekf_path_conductance_max, 0, path_max);
   }
 
   {
@@ -679,6 +692,15 @@ constexpr bool stable_gain(float a) noexcept { return a > -1.0f && a < 1.0f; }
   }
   check.require(e.prior_liquid_sigma_m3 > 0.0f, BE::out_of_range, Field::ekf_prior_liquid_sigma_m3);
   check.require(e.innovation_gate_sigma > 0.0f, BE::out_of_range, Field::ekf_innovation_gate_sigma);
+  // Same ranges as the scenario keys (docs/formats.md).
+  check.require(e.path_conductance_prior_sigma >= 0.0f && e.path_conductance_prior_sigma <= 10.0f, BE::out_of_range,
+                Field::ekf_path_conductance_prior_sigma);
+  check.require(e.path_conductance_walk_per_sqrt_s >= 0.0f && e.path_conductance_walk_per_sqrt_s <= 10.0f,
+                BE::out_of_range, Field::ekf_path_conductance_walk_per_sqrt_s);
+  check.require(e.path_conductance_min >= 1.0e-3f && e.path_conductance_min <= 1.0f, BE::out_of_range,
+                Field::ekf_path_conductance_min);
+  check.require(e.path_conductance_max >= 1.0f && e.path_conductance_max <= 1.0e3f, BE::out_of_range,
+                Field::ekf_path_conductance_max);
 
   // The reference as apply_command() would accept it.
   const auto& r = c.reference;

@@ -49,6 +49,29 @@ struct ControlConfig {
   }
 };
 
+// An authority limit binds when the loop's own valve is saturated and the
+// volume error has grown past the 1 ml tracking budget (docs/control.md §8).
+template <typename T>
+inline constexpr T kAuthorityVolumeErrorM3 = T(1.0e-6);
+template <typename T>
+inline constexpr T kSupplyShortfallPa = T(266.6);  // 2 mmHg
+
+// Which authority limit binds this step (status bits kFillLimited,
+// kEjectLimited, kSupplyLimited): the bench cannot follow V_ref, P1_ref.
+template <typename T>
+std::uint16_t authority_limits(const FblCommand<T>& cmd, T wanted_supply, T supply_max, T p1_pa, T p1_ref_pa) {
+  namespace sb = telemetry::status_bits;
+  std::uint16_t bits = 0;
+  const T e = cmd.volume_error_next_m3;  // V_ref − V_LV at k+1
+  const T threshold = kAuthorityVolumeErrorM3<T>;
+  if (cmd.lv_valve_saturated) {
+    if (!cmd.ejecting && cmd.wanted_lv_gas_rate_kg_per_s < T(0) && e > threshold) bits |= sb::kFillLimited;
+    if (cmd.ejecting && cmd.wanted_lv_gas_rate_kg_per_s > T(0) && e < -threshold) bits |= sb::kEjectLimited;
+  }
+  if (!(wanted_supply < supply_max) && p1_pa < p1_ref_pa - kSupplyShortfallPa<T>) bits |= sb::kSupplyLimited;
+  return bits;
+}
+
 // What one step did, for telemetry, CSV and tests.
 template <typename T>
 struct StepReport {
@@ -60,6 +83,9 @@ struct StepReport {
   std::uint8_t usable_mask = 0;
   std::uint8_t rejected_mask = 0;
   std::array<float, model::kPressureChannelCount> normalized_innovation_squared{};
+  // The estimated path resistances (Pa·s/m³) the controller used this step.
+  T mitral_resistance_estimate{}, aortic_resistance_estimate{}, systemic_resistance_estimate{};
+  bool model_disagreement = false;  // this sample: two or more channels beyond the gate
   int beat_index = 0;
 };
 
@@ -96,15 +122,17 @@ void reset(ControlState<T>& s, const ControlConfig<T>& c) {
 
 namespace detail {
 
+// `bench` is the configured bench with the estimated path resistances.
 template <typename T>
 model::GasConductances<T> controller_conductances(ControlState<T>& s, const ControlConfig<T>& c,
+                                                  const model::BenchParameters<T>& bench,
                                                   const model::BenchState<T>& x) {
   const model::GasConductances<T> g_max = c.max_conductances();
   if (c.controller == ControllerKind::paper) {
-    return paper_command(c.bench, c.paper, g_max, c.control_period_s, x, c.cushion_conductances,
+    return paper_command(bench, c.paper, g_max, c.control_period_s, x, c.cushion_conductances,
                          s.reference.volume_now(), s.reference.volume_next(), s.p1_ref_pa);
   }
-  s.report.fbl = fbl_command(c.bench, c.fbl, g_max, c.control_period_s, x, s.report.estimated_pressures_pa,
+  s.report.fbl = fbl_command(bench, c.fbl, g_max, c.control_period_s, x, s.report.estimated_pressures_pa,
                              c.cushion_conductances,
                              s.reference.volume_next(), s.reference.volume_after_next(),
                              s.reference.segment(1) == BeatSegment::ejection, s.p1_ref_pa, s.fbl);
@@ -121,6 +149,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   StepReport<T>& r = s.report;
   r.usable_mask = 0;
   r.rejected_mask = 0;
+  r.model_disagreement = false;
 
   // Counts → pressures.
   BenchPressures<T> gauge, absolute;
@@ -136,15 +165,22 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   } else {
     s.ekf.predict(c.bench, s.applied, c.control_period_s, c.ekf);
     std::array<estimation::FuseResult, kPressureChannelCount> fused{};
-    s.ekf.fuse_sample(c.bench, absolute, r.usable_mask, c.sensor_sigma_pa, c.ekf.innovation_gate_sigma, fused);
+    const estimation::SampleVerdict verdict =
+        s.ekf.fuse_sample(c.bench, absolute, r.usable_mask, c.sensor_sigma_pa, c.ekf.innovation_gate_sigma, fused,
+                          c.ekf);
+    r.model_disagreement = verdict.model_disagreement;
     for (int ch = 0; ch < kPressureChannelCount; ++ch) {
       if (!((r.usable_mask >> ch) & 1u)) continue;
       r.normalized_innovation_squared[ch] = fused[ch].normalized_innovation_squared;
       if (!fused[ch].accepted) r.rejected_mask = static_cast<std::uint8_t>(r.rejected_mask | (1u << ch));
     }
   }
-  const BenchState<T>& x = s.ekf.state();
+  const BenchState<T> x = s.ekf.state();
+  const BenchParameters<T> estimated_bench = s.ekf.estimated_bench(c.bench);
   r.estimate = x;
+  r.mitral_resistance_estimate = estimated_bench.mitral_resistance_pa_s_per_m3;
+  r.aortic_resistance_estimate = estimated_bench.aortic_resistance_pa_s_per_m3;
+  r.systemic_resistance_estimate = estimated_bench.systemic_resistance_pa_s_per_m3;
   r.estimated_pressures_pa = bench_pressures(c.bench, x);
   r.collective_capacitance_kg_per_pa =
       collective_capacitance(c.bench, r.estimated_pressures_pa[kLvGasPressure], r.estimated_pressures_pa[kLvPressure]);
@@ -167,9 +203,13 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   if (drive) {
     r.v_ref_m3 = s.reference.volume_now();
     r.beat_index = s.reference.beat_index();
-    wanted = detail::controller_conductances(s, c, x);
+    wanted = detail::controller_conductances(s, c, estimated_bench, x);
     s.reference.advance();
     out.status |= sb::kRunning;
+    if (c.controller == ControllerKind::fbl) {
+      out.status |= authority_limits(r.fbl, wanted[kSupplyValve], g_max[kSupplyValve],
+                                     r.estimated_pressures_pa[kBalancePressure], s.p1_ref_pa);
+    }
   } else {
     out.status |= sb::kSafeState;
   }
@@ -188,6 +228,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
 
   out.fault_code = s.supervisor.latched;
   if (s.supervisor.latched != 0) out.status |= sb::kFaultLatched;
+  if (r.model_disagreement) out.status |= sb::kModelDisagreement;
   if (s.supervisor.latched & safety::faults::kSensorFaults) out.status |= sb::kSensorFault;
   if (s.supervisor.latched & safety::faults::kEstimatorDiverged) out.status |= sb::kEstimatorFault;
   ++s.step_index;

@@ -1,7 +1,11 @@
 // Extended Kalman filter of the bench on its own discrete model.
 //
 // State: the model's well-posed state x = [m1, m_LV, V_LV, m_AO, V_AO, m_LA, V_LA]
-// (model/bench_state.hpp); the seven pressures are its outputs h(x). This is
+// (model/bench_state.hpp), augmented with the three liquid paths' conductance
+// scales c = [c_m, c_ao, c_sys] (configured resistance / actual resistance,
+// random walks with bounds; docs/control.md §6): a clamp turned on a tube is
+// learned from the pressures instead of read as a sensor fault. The seven
+// pressures are the outputs h(x), which do not depend on c. This is
 // what lets the filter see V_LV: a millilitre of liquid is only 0.037 mmHg of
 // head, but with the gas mass tracked from the known valve flows the gas law
 // P_g = m·R·T/(V_T − V) turns it into ≈ 4 mmHg of cushion pressure.
@@ -40,6 +44,26 @@ struct EkfTuning {
   T prior_liquid_sigma_m3{};
   // Innovations beyond this many σ are rejected (and counted).
   T innovation_gate_sigma{};
+  // Path conductance scales c (configured R / actual R): σ at start, random
+  // walk per √s, and the bounds the estimate is held in. All zero: c stays 1.
+  T path_conductance_prior_sigma{};
+  T path_conductance_walk_per_sqrt_s{};
+  T path_conductance_min{};
+  T path_conductance_max{};
+};
+
+// Filter state beyond the bench's seven: the three path conductance scales.
+inline constexpr int kMitralConductanceScale = model::kStateSize;
+inline constexpr int kAorticConductanceScale = model::kStateSize + 1;
+inline constexpr int kSystemicConductanceScale = model::kStateSize + 2;
+inline constexpr int kFilterStateSize = model::kStateSize + 3;
+inline constexpr int kFirstParameter = kMitralConductanceScale;
+
+
+// What a sample's innovations said as a whole.
+struct SampleVerdict {
+  std::uint8_t outside_gate_mask = 0;  // channels beyond the gate at the prior
+  bool model_disagreement = false;     // two or more at once: the model, not a sensor
 };
 
 struct FuseResult {
@@ -52,6 +76,8 @@ class Ekf {
  public:
   using State = model::BenchState<T>;
   using Covariance = model::StateMatrix<T>;
+  using FilterState = Eigen::Matrix<T, kFilterStateSize, 1>;
+  using FilterCovariance = Eigen::Matrix<T, kFilterStateSize, kFilterStateSize>;
 
   // x from the first frame: each tank's liquid from its head, its gas mass
   // from the gas law; P from the measurement noise through that map.
@@ -61,6 +87,10 @@ class Ekf {
     using namespace model;
     x_.setZero();
     P_.setZero();
+    for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
+      x_[i] = T(1);
+      P_(i, i) = parameter_prior_variance(i, tuning);
+    }
     const T rt = bench.rt();
     auto usable = [&](int ch) { return ((usable_mask >> ch) & 1u) != 0; };
     const T p1 = usable(kBalancePressure) ? absolute_pa[kBalancePressure] : bench.atmospheric_pressure_pa;
@@ -120,16 +150,33 @@ class Ekf {
     covariance_lost_ = false;
   }
 
+  //   c⁻ = c (random walks); the liquid rows of F gain ∂V̇/∂c = ± the path's
+  //   flow at c = 1, since Q = c·θ·ΔP/R_configured is linear in c.
   void predict(const model::BenchParameters<T>& bench, const model::GasConductances<T>& g, T dt_s,
                const EkfTuning<T>& tuning) {
     using namespace model;
-    const BenchPressures<T> p = bench_pressures(bench, x_);
+    const BenchParameters<T> b = estimated_bench(bench);
+    const State x = state();
+    const BenchPressures<T> p = bench_pressures(b, x);
     const HeartValveOpening<T> theta = ideal_valve_openings(p);
-    const BenchFlows<T> flows = bench_flows(bench, p, g, theta);
-    const StateMatrix<T> jac = state_jacobian(bench, g, theta);
-    x_ += dt_s * bench_state_rate(flows);
+    const BenchFlows<T> flows = bench_flows(b, p, g, theta);
+    Jacobian jac;
+    jac.bench = sparse_state_jacobian(b, x, g, theta);
+    jac.mitral_per_scale = flows.mitral_m3_per_s / x_[kMitralConductanceScale];
+    jac.aortic_per_scale = flows.aortic_m3_per_s / x_[kAorticConductanceScale];
+    jac.systemic_per_scale = flows.systemic_m3_per_s / x_[kSystemicConductanceScale];
+    x_.template head<kStateSize>() += dt_s * bench_state_rate(flows);
     propagate_covariance(jac, dt_s);
     add_process_noise(flows, dt_s, tuning);
+  }
+
+  // The bench with the estimated path resistances R_configured / c.
+  model::BenchParameters<T> estimated_bench(const model::BenchParameters<T>& configured) const {
+    model::BenchParameters<T> b = configured;
+    b.mitral_resistance_pa_s_per_m3 = configured.mitral_resistance_pa_s_per_m3 / x_[kMitralConductanceScale];
+    b.aortic_resistance_pa_s_per_m3 = configured.aortic_resistance_pa_s_per_m3 / x_[kAorticConductanceScale];
+    b.systemic_resistance_pa_s_per_m3 = configured.systemic_resistance_pa_s_per_m3 / x_[kSystemicConductanceScale];
+    return b;
   }
 
   // h_i(x) and its Jacobian row, which has at most two non-zeros: columns
@@ -166,20 +213,29 @@ class Ekf {
   FuseResult fuse(const model::BenchParameters<T>& bench, int channel, T measured_abs_pa, T sigma_pa,
                   T gate_sigma) {
     if (channel < 0 || channel >= model::kPressureChannelCount) return {};
-    return fuse_row(measurement_row(bench, x_, channel), measured_abs_pa, sigma_pa, gate_sigma);
+    return fuse_row(measurement_row(bench, state(), channel), measured_abs_pa, sigma_pa, gate_sigma);
   }
 
   // Fuses every usable channel of one sample in turn, all linearised at the
   // predicted state, as a batch update with diagonal R would be: h and H are
   // formed once, and each later channel's prediction follows the state by
   // H·Δx. `results[ch]` is left untouched for a channel not in `usable_mask`.
-  void fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
-                   std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
-                   T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results) {
+  //
+  // Before fusing, every channel's innovation is judged at the prior. One
+  // channel beyond the gate while the others agree with the model is a
+  // sensor to distrust: it is rejected (and the supervisor counts it). Two or
+  // more at once is the model disagreeing with the bench — a clamp turned,
+  // a valve that no longer matches its map: no sensor is rejected, the path
+  // conductance scales get back their prior variance so that they can move,
+  // and the sample is fused whole.
+  SampleVerdict fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
+                            std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
+                            T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results,
+                            const EkfTuning<T>& tuning) {
     using namespace model;
-    const State prior = x_;
+    const FilterState prior = x_;
     std::array<MeasurementRow, kPressureChannelCount> rows;
-    rows[kBalancePressure] = measurement_row(bench, x_, kBalancePressure);
+    rows[kBalancePressure] = measurement_row(bench, state(), kBalancePressure);
     const LiquidTankGeometry<T>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
     for (int t = 0; t < 3; ++t) {
       const int gas = 1 + 2 * t, bottom = gas + 1;
@@ -188,25 +244,56 @@ class Ekf {
       rows[gas] = {gas, bottom, sens.gas_per_mass, sens.gas_per_liquid_volume, p.gas_pa};
       rows[bottom] = {gas, bottom, sens.gas_per_mass, sens.bottom_per_liquid_volume, p.bottom_pa};
     }
+    SampleVerdict verdict;
+    int outside = 0;
+    for (int ch = 0; ch < kPressureChannelCount; ++ch) {
+      if (!((usable_mask >> ch) & 1u)) continue;
+      const MeasurementRow& row = rows[ch];
+      const int b = row.b >= 0 ? row.b : row.a;
+      const T h_b = row.b >= 0 ? row.h_b : T(0);
+      const T s = row.h_a * row.h_a * P_(row.a, row.a) + T(2) * row.h_a * h_b * P_(row.a, b) +
+                  h_b * h_b * P_(b, b) + sigma_pa[ch] * sigma_pa[ch];
+      const T innovation = measured_abs_pa[ch] - row.predicted_pa;
+      if (!(innovation * innovation <= gate_sigma * gate_sigma * s)) {
+        verdict.outside_gate_mask = static_cast<std::uint8_t>(verdict.outside_gate_mask | (1u << ch));
+        ++outside;
+      }
+    }
+    verdict.model_disagreement = outside >= 2;
+    if (verdict.model_disagreement) release_parameters(tuning);
+    const T gate = verdict.model_disagreement ? T(-1) : gate_sigma;  // < 0: no gate
     for (int ch = 0; ch < kPressureChannelCount; ++ch) {
       if (!((usable_mask >> ch) & 1u)) continue;
       MeasurementRow row = rows[ch];
       row.predicted_pa += row.h_a * (x_[row.a] - prior[row.a]);
       if (row.b >= 0) row.predicted_pa += row.h_b * (x_[row.b] - prior[row.b]);
-      results[ch] = fuse_row(row, measured_abs_pa[ch], sigma_pa[ch], gate_sigma);
+      results[ch] = fuse_row(row, measured_abs_pa[ch], sigma_pa[ch], gate);
     }
+    hold_parameters_in_bounds(tuning);
+    return verdict;
+  }
+
+  // The 7-channel form without a tuning: no parameter release, no bounds
+  // (tests of the bench block alone).
+  void fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
+                   std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
+                   T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results) {
+    EkfTuning<T> none{};
+    none.path_conductance_min = T(0);
+    none.path_conductance_max = T(1e30);
+    (void)fuse_sample(bench, measured_abs_pa, usable_mask, sigma_pa, gate_sigma, results, none);
   }
 
   // P1's row has one non-zero; as (a, h_a) plus (a, 0) it takes the same
   // branch-free path and the same values.
   [[gnu::always_inline]] inline FuseResult fuse_row(const MeasurementRow& row, T measured_abs_pa, T sigma_pa,
                                                    T gate_sigma) {
-    using model::kStateSize;
+    constexpr int kStateSize = kFilterStateSize;
     const int a = row.a, b = row.b >= 0 ? row.b : row.a;
     const T h_a = row.h_a, h_b = row.b >= 0 ? row.h_b : T(0), predicted = row.predicted_pa;
     const T r = sigma_pa * sigma_pa;
-    State u;  // P·Hᵀ
-#pragma GCC unroll 7
+    FilterState u;  // P·Hᵀ
+#pragma GCC unroll 10
     for (int i = 0; i < kStateSize; ++i) u[i] = P_(i, a) * h_a + P_(i, b) * h_b;
     const T s = h_a * u[a] + h_b * u[b] + r;
     const T innovation = measured_abs_pa - predicted;
@@ -217,13 +304,16 @@ class Ekf {
     } else {
       result.normalized_innovation_squared = nis;
     }
-    if (!(innovation * innovation <= gate_sigma * gate_sigma * s)) {  // also rejects NaN
-      // H·P·Hᵀ < 0: P is no longer a covariance, every innovation fails the
-      // gate, and it would read as an implausible sensor; it is the filter.
-      if (!(s >= r)) covariance_lost_ = true;
+    // H·P·Hᵀ < 0: P is no longer a covariance, every innovation fails the
+    // gate, and it would read as an implausible sensor; it is the filter.
+    if (!(s >= r)) {
+      covariance_lost_ = true;
       return result;
     }
-    const State k = u / s;
+    const bool gated = !(gate_sigma < T(0));
+    if (gated && !(innovation * innovation <= gate_sigma * gate_sigma * s)) return result;  // also rejects NaN
+    if (!(innovation - innovation == T(0))) return result;  // a NaN or infinite reading is never fused
+    const FilterState k = u / s;
     x_ += k * innovation;
     // Joseph form: A = (I − K·H)·P, then P = A·(I − K·H)ᵀ + r·K·Kᵀ, i.e.
     //   P_ij = A_ij + c_i·K_j   with A_ij = P_ij − K_i·u_j,  c = r·K − A·Hᵀ.
@@ -231,16 +321,16 @@ class Ekf {
     // floating point it carries the gain's rounding, which is what the Joseph
     // form is there to absorb. Only A's columns a and b (for A·Hᵀ) and its
     // upper triangle are formed.
-    State c;
-#pragma GCC unroll 7
+    FilterState c;
+#pragma GCC unroll 10
     for (int i = 0; i < kStateSize; ++i) {
       c[i] = r * k[i] - ((P_(i, a) - k[i] * u[a]) * h_a + (P_(i, b) - k[i] * u[b]) * h_b);
     }
     // Row by row, each upper entry is read before it is written; the mirrored
     // lower entries written along the way are never read again.
-#pragma GCC unroll 7
+#pragma GCC unroll 10
     for (int i = 0; i < kStateSize; ++i) {
-#pragma GCC unroll 7
+#pragma GCC unroll 10
       for (int j = i; j < kStateSize; ++j) {
         const T v = (P_(i, j) - k[i] * u[j]) + c[i] * k[j];
         P_(i, j) = v;
@@ -251,8 +341,18 @@ class Ekf {
     return result;
   }
 
-  // Starts the filter from a given estimate (tests, replay from a snapshot).
+  // Starts the filter from a given estimate (tests, replay from a snapshot):
+  // the bench block as given, the path conductance scales at 1 and known.
   void reset_to(const State& x, const Covariance& covariance) {
+    x_.setZero();
+    P_.setZero();
+    x_.template head<model::kStateSize>() = x;
+    P_.template topLeftCorner<model::kStateSize, model::kStateSize>() = covariance;
+    for (int i = kFirstParameter; i < kFilterStateSize; ++i) x_[i] = T(1);
+    initialized_ = true;
+    covariance_lost_ = false;
+  }
+  void reset_to(const FilterState& x, const FilterCovariance& covariance) {
     x_ = x;
     P_ = covariance;
     initialized_ = true;
@@ -260,16 +360,34 @@ class Ekf {
   }
 
   bool initialized() const { return initialized_; }
-  const State& state() const { return x_; }
-  const Covariance& covariance() const { return P_; }
+  // The bench's seven states, and their covariance.
+  State state() const { return x_.template head<model::kStateSize>(); }
+  Covariance covariance() const { return P_.template topLeftCorner<model::kStateSize, model::kStateSize>(); }
+  const FilterState& filter_state() const { return x_; }
+  const FilterCovariance& filter_covariance() const { return P_; }
+  // Estimated path resistances, Pa·s/m³.
+  T mitral_resistance(const model::BenchParameters<T>& configured) const {
+    return configured.mitral_resistance_pa_s_per_m3 / x_[kMitralConductanceScale];
+  }
+  T aortic_resistance(const model::BenchParameters<T>& configured) const {
+    return configured.aortic_resistance_pa_s_per_m3 / x_[kAorticConductanceScale];
+  }
+  T systemic_resistance(const model::BenchParameters<T>& configured) const {
+    return configured.systemic_resistance_pa_s_per_m3 / x_[kSystemicConductanceScale];
+  }
 
   // Finite state, positive and finite variances (P still a covariance), and
   // volumes inside their tanks.
   bool healthy(const model::BenchParameters<T>& bench) const {
     if (covariance_lost_) return false;
-    for (int i = 0; i < model::kStateSize; ++i) {
-      // x − x is 0 for a finite x, NaN for ±inf and NaN.
-      if (!(P_(i, i) > T(0)) || !(P_(i, i) < T(1e30)) || !(x_[i] - x_[i] == T(0))) return false;
+    for (int i = 0; i < kFilterStateSize; ++i) {
+      // x − x is 0 for a finite x, NaN for ±inf and NaN. A parameter known
+      // exactly (σ 0, tests) is a variance of zero, not a lost covariance.
+      const bool may_be_exact = i >= model::kStateSize;
+      if (!(P_(i, i) > T(0) || (may_be_exact && P_(i, i) == T(0))) || !(P_(i, i) < T(1e30)) ||
+          !(x_[i] - x_[i] == T(0))) {
+        return false;
+      }
     }
     const model::LiquidTankGeometry<T>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
     for (int t = 0; t < 3; ++t) {
@@ -282,38 +400,59 @@ class Ekf {
  private:
   static T square(T v) { return v * v; }
 
-  // ∂f/∂x on its structural non-zeros (model::sparse_state_jacobian).
-  model::StateMatrix<T> state_jacobian(const model::BenchParameters<T>& bench, const model::GasConductances<T>& g,
-                                       const model::HeartValveOpening<T>& theta) const {
-    return model::sparse_state_jacobian(bench, x_, g, theta);
-  }
+  // ∂f/∂x of the filter: the bench's block, and the three liquid rows'
+  // derivatives by the conductance scales (each path's flow at c = 1).
+  struct Jacobian {
+    model::StateMatrix<T> bench;
+    T mitral_per_scale, aortic_per_scale, systemic_per_scale;
+    T operator()(int r, int l) const {
+      using namespace model;
+      if (l < kStateSize) return bench(r, l);
+      // V̇_LV = Q_m − Q_ao, V̇_AO = Q_ao − Q_sys, V̇_LA = Q_sys − Q_m.
+      switch (r * 16 + l) {
+        case kLvLiquidVolume * 16 + kMitralConductanceScale: return mitral_per_scale;
+        case kLvLiquidVolume * 16 + kAorticConductanceScale: return -aortic_per_scale;
+        case kAoLiquidVolume * 16 + kAorticConductanceScale: return aortic_per_scale;
+        case kAoLiquidVolume * 16 + kSystemicConductanceScale: return -systemic_per_scale;
+        case kLaLiquidVolume * 16 + kSystemicConductanceScale: return systemic_per_scale;
+        case kLaLiquidVolume * 16 + kMitralConductanceScale: return -mitral_per_scale;
+        default: return T(0);
+      }
+    }
+  };
 
-  // Structural non-zeros of ∂f/∂x, row by row (see bench_model.hpp).
+  // Structural non-zeros of ∂f/∂x, row by row (see bench_model.hpp); the
+  // parameter rows are zero (F's row there is the identity's).
   struct RowPattern {
     int count;
-    int columns[7];
+    int columns[8];
   };
-  static constexpr RowPattern kPattern[7] = {
-      {7, {0, 1, 2, 3, 4, 5, 6}},  // ṁ1: P1 and every gas pressure fed from Tank 1
-      {3, {0, 1, 2, 0, 0, 0, 0}},  // ṁ_LV: P1, P_LV,g
-      {6, {1, 2, 3, 4, 5, 6, 0}},  // V̇_LV: P_LA, P_LV, P_AO
-      {3, {0, 3, 4, 0, 0, 0, 0}},  // ṁ_AO
-      {6, {1, 2, 3, 4, 5, 6, 0}},  // V̇_AO
-      {3, {0, 5, 6, 0, 0, 0, 0}},  // ṁ_LA
-      {6, {1, 2, 3, 4, 5, 6, 0}},  // V̇_LA
+  static constexpr RowPattern kPattern[kFilterStateSize] = {
+      {7, {0, 1, 2, 3, 4, 5, 6, 0}},  // ṁ1: P1 and every gas pressure fed from Tank 1
+      {3, {0, 1, 2, 0, 0, 0, 0, 0}},  // ṁ_LV: P1, P_LV,g
+      {8, {1, 2, 3, 4, 5, 6, 7, 8}},  // V̇_LV: P_LA, P_LV, P_AO; c_m, c_ao
+      {3, {0, 3, 4, 0, 0, 0, 0, 0}},  // ṁ_AO
+      {8, {1, 2, 3, 4, 5, 6, 8, 9}},  // V̇_AO: c_ao, c_sys
+      {3, {0, 5, 6, 0, 0, 0, 0, 0}},  // ṁ_LA
+      {8, {1, 2, 3, 4, 5, 6, 7, 9}},  // V̇_LA: c_m, c_sys
+      {0, {}},                        // c_m, c_ao, c_sys: random walks
+      {0, {}},
+      {0, {}},
   };
+  static_assert(kMitralConductanceScale == 7 && kAorticConductanceScale == 8 && kSystemicConductanceScale == 9,
+                "kPattern names the parameter columns");
 
   // P ← F·P·Fᵀ with F = I + Δt·J, exploiting J's pattern; upper triangle mirrored.
-  void propagate_covariance(const model::StateMatrix<T>& jac, T dt_s) {
-    constexpr int n = model::kStateSize;
+  void propagate_covariance(const Jacobian& jac, T dt_s) {
+    constexpr int n = kFilterStateSize;
     // The pattern loops are unrolled so that the pattern becomes constants and
     // the structural zeros cost nothing (on the M7 this halves the step).
-    model::StateMatrix<T> m;  // F·P
-#pragma GCC unroll 7
+    FilterCovariance m;  // F·P
+#pragma GCC unroll 10
     for (int r = 0; r < n; ++r) {
       for (int c = 0; c < n; ++c) {
         T acc = T(0);
-#pragma GCC unroll 7
+#pragma GCC unroll 8
         for (int e = 0; e < kPattern[r].count; ++e) {
           const int l = kPattern[r].columns[e];
           acc += jac(r, l) * P_(l, c);
@@ -321,11 +460,11 @@ class Ekf {
         m(r, c) = P_(r, c) + dt_s * acc;
       }
     }
-#pragma GCC unroll 7
+#pragma GCC unroll 10
     for (int j = 0; j < n; ++j) {
       for (int i = 0; i <= j; ++i) {
         T acc = T(0);
-#pragma GCC unroll 7
+#pragma GCC unroll 8
         for (int e = 0; e < kPattern[j].count; ++e) {
           const int l = kPattern[j].columns[e];
           acc += m(i, l) * jac(j, l);
@@ -335,6 +474,32 @@ class Ekf {
         P_(j, i) = v;
       }
     }
+  }
+
+  // A model disagreement: the scales may have moved; they get their prior
+  // variance back, uncorrelated with the rest (P stays positive definite:
+  // a block-diagonal of positive-definite blocks).
+  void release_parameters(const EkfTuning<T>& tuning) {
+    for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
+      const T prior = parameter_prior_variance(i, tuning);
+      if (!(P_(i, i) < prior)) continue;
+      for (int j = 0; j < kFilterStateSize; ++j) {
+        P_(i, j) = T(0);
+        P_(j, i) = T(0);
+      }
+      P_(i, i) = prior;
+    }
+  }
+
+  void hold_parameters_in_bounds(const EkfTuning<T>& tuning) {
+    for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
+      if (x_[i] < tuning.path_conductance_min) x_[i] = tuning.path_conductance_min;
+      if (x_[i] > tuning.path_conductance_max) x_[i] = tuning.path_conductance_max;
+    }
+  }
+
+  static T parameter_prior_variance(int, const EkfTuning<T>& tuning) {
+    return square(tuning.path_conductance_prior_sigma);
   }
 
   // Q = Σ_flows σ²·b·bᵀ, b the flow's incidence on the state (+1 into, −1 out of).
@@ -366,10 +531,12 @@ class Ekf {
     transfer(kAoLiquidVolume, kLaLiquidVolume, liquid);  // systemic
     const T drift = square(dt_s * tuning.gas_mass_drift_kg_per_s);
     for (int m : {kBalanceGasMass, kLvGasMass, kAoGasMass, kLaGasMass}) P_(m, m) += drift;
+    const T walk = dt_s * square(tuning.path_conductance_walk_per_sqrt_s);
+    for (int i = kFirstParameter; i < kFilterStateSize; ++i) P_(i, i) += walk;
   }
 
-  State x_ = State::Zero();
-  Covariance P_ = Covariance::Zero();
+  FilterState x_ = FilterState::Zero();
+  FilterCovariance P_ = FilterCovariance::Zero();
   bool initialized_ = false;
   bool covariance_lost_ = false;
 };

@@ -1,4 +1,4 @@
-// Messages of the serial protocol, version 1, and their framing.
+// Messages of the serial protocol, version 2, and their framing.
 //
 // A frame on the wire is
 //
@@ -8,7 +8,7 @@
 // binary32 bits, and the CRC (CRC-16/CCITT-FALSE, see crc16.hpp) computed over
 // version..payload. COBS (see cobs.hpp) removes every 0x00 so that the single
 // 0x00 after each frame delimits it. docs/formats.md, "Serial protocol
-// (version 1)", is the reference for offsets, units and status bits.
+// (version 2)", is the reference for offsets, units and status bits.
 //
 // Serialisation writes and reads each field byte by byte: it never copies a
 // struct, so neither the host's endianness nor its struct padding can leak
@@ -35,7 +35,7 @@ namespace hmcl::telemetry {
 static_assert(std::numeric_limits<float>::is_iec559 && sizeof(float) == 4,
               "the protocol sends floats as IEEE-754 binary32 bits");
 
-inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::uint8_t kProtocolVersion = 2;
 inline constexpr std::uint8_t kFrameDelimiter = 0x00;
 
 // Index i of SensorSample::counts is model::PressureChannel i (P1, P_LV,g,
@@ -69,15 +69,22 @@ inline constexpr std::uint16_t kWatchdogResetSeen = 1u << 6;  // the last reset 
 inline constexpr std::uint16_t kConfigFallback = 1u << 7;     // no valid config slot: built-in defaults
 inline constexpr std::uint16_t kLockstep = 1u << 8;           // samples come from the host, not the ADC
 inline constexpr std::uint16_t kOutputSaturated = 1u << 9;    // a valve command was clamped at a limit
-inline constexpr std::uint16_t kDefinedMask = (1u << 10) - 1u;
-inline constexpr unsigned kDefinedCount = 10;
+// Authority limits (docs/control.md §8): the bench cannot follow V_ref and
+// the LV volume error exceeds 1 ml while
+inline constexpr std::uint16_t kFillLimited = 1u << 10;        //   filling, with g3 at its limit or the LV gas at atmospheric
+inline constexpr std::uint16_t kEjectLimited = 1u << 11;       //   ejecting, with g2 at its limit or P_LV at the P1 ceiling
+inline constexpr std::uint16_t kSupplyLimited = 1u << 12;      // g1 at its limit and P1 more than 2 mmHg below its target
+inline constexpr std::uint16_t kModelDisagreement = 1u << 13;  // two or more channels beyond the gate: the model is relearned
+inline constexpr std::uint16_t kDefinedMask = (1u << 14) - 1u;
+inline constexpr unsigned kDefinedCount = 14;
 
 // Name of status bit `bit` (0..15), or nullptr for a reserved bit.
 [[nodiscard]] constexpr const char* name(unsigned bit) noexcept {
   constexpr std::array<const char*, kDefinedCount> kNames{
       "running",         "safe_state", "fault_latched", "sensor_fault",
       "estimator_fault", "overrun",    "watchdog_reset_seen", "config_fallback",
-      "lockstep",        "output_saturated"};
+      "lockstep",        "output_saturated", "fill_limited", "eject_limited",
+      "supply_limited",  "model_disagreement"};
   return bit < kNames.size() ? kNames[bit] : nullptr;
 }
 }  // namespace status_bits
@@ -177,7 +184,7 @@ struct ValveCommand {
 
 struct Telemetry {
   static constexpr MessageType kType = MessageType::telemetry;
-  static constexpr std::size_t kPayloadSize = 48;
+  static constexpr std::size_t kPayloadSize = 60;
 
   float time_s = 0.0f;
   float v_lv_estimate_ml = 0.0f;
@@ -192,6 +199,11 @@ struct Telemetry {
   std::uint16_t status = 0;  // status_bits
   std::uint16_t fault_code = kFaultCodeNone;
   std::uint32_t step_cycles_max = 0;  // worst control step since the previous Telemetry
+  // The estimator's path resistances, as the controller uses them (0 while
+  // the application holds the valves in its safe state).
+  float r_ao_estimate_dyn_s_cm5 = 0.0f;
+  float r_sys_estimate_dyn_s_cm5 = 0.0f;
+  float r_mitral_estimate_dyn_s_cm5 = 0.0f;
 
   template <class Self, class Visitor>
   static constexpr void visit_fields(Self& self, Visitor& visit) {
@@ -208,6 +220,9 @@ struct Telemetry {
     visit(self.status);
     visit(self.fault_code);
     visit(self.step_cycles_max);
+    visit(self.r_ao_estimate_dyn_s_cm5);
+    visit(self.r_sys_estimate_dyn_s_cm5);
+    visit(self.r_mitral_estimate_dyn_s_cm5);
   }
 };
 

@@ -74,6 +74,10 @@ control::ControlConfig<T> control_config(const Scenario& s) {
                            T(ml_to_m3(s.initial.la_liquid_ml))};
   c.ekf.prior_liquid_sigma_m3 = T(ml_to_m3(s.ekf.prior_liquid_sigma_ml));
   c.ekf.innovation_gate_sigma = T(s.ekf.innovation_gate_sigma);
+  c.ekf.path_conductance_prior_sigma = T(s.ekf.path_conductance_prior_sigma);
+  c.ekf.path_conductance_walk_per_sqrt_s = T(s.ekf.path_conductance_walk_per_sqrt_s);
+  c.ekf.path_conductance_min = T(s.ekf.path_conductance_min);
+  c.ekf.path_conductance_max = T(s.ekf.path_conductance_max);
 
   c.reference.heart_rate_bpm = T(s.heart_rate_bpm);
   c.reference.v_max_m3 = T(ml_to_m3(s.v_ref_max_ml));

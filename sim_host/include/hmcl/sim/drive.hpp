@@ -32,6 +32,11 @@ struct DriveStep {
   unsigned status = 0;
   unsigned fault_code = 0;
   double pressure_error_pa = kNotAvailable;  // FBL e_P, for the CSV
+  // The estimator's path resistances (Pa·s/m³) and its sample verdict.
+  double r_mitral_estimate_pa_s_per_m3 = kNotAvailable;
+  double r_ao_estimate_pa_s_per_m3 = kNotAvailable;
+  double r_sys_estimate_pa_s_per_m3 = kNotAvailable;
+  bool model_disagreement = false;
 };
 
 class Drive {

@@ -2,37 +2,61 @@
 // (after settling), as DESIGN §5 lists them.
 #pragma once
 
+#include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace hmcl::sim {
 
+// A limit of the bench's authority (status bits fill_limited, eject_limited,
+// supply_limited) that held for a notable share of the summary window.
+struct AuthorityLimit {
+  const char* name;  // the status bit's name
+  double fraction;   // share of the window's control periods with the bit set
+  const char* hint;  // the settings that would lift it
+};
+
 // Figures of the window are NaN (null in the JSON) when it holds no complete
 // beat: not measured, rather than a zero that reads as one.
 struct RunSummary {
+  static constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
+
   double p_lv_max_mmhg = 0, p_lv_min_mmhg = 0, p_lv_mean_mmhg = 0;
   double p_ao_max_mmhg = 0, p_ao_min_mmhg = 0, p_ao_mean_mmhg = 0;
   double p_la_mean_mmhg = 0;
   double v_lv_max_ml = 0, v_lv_min_ml = 0, sv_ml = 0;
   double co_l_min = 0;  // mean aortic-valve flow over the window
-  double hr_bpm = 0, r_ao_dyn_s_cm5 = 0, r_sys_dyn_s_cm5 = 0;
-  double v_lv_tracking_rmse_ml = std::numeric_limits<double>::quiet_NaN();
-  double v_lv_estimate_rmse_ml = std::numeric_limits<double>::quiet_NaN();
-  double v_lv_head_difference_rmse_ml = std::numeric_limits<double>::quiet_NaN();
+  // The bench's true path resistances at the end of the run (the controller's
+  // model may differ: plant.*_factor, events).
+  double hr_bpm = 0, r_ao_dyn_s_cm5 = 0, r_sys_dyn_s_cm5 = 0, r_mitral_dyn_s_cm5 = 0;
+  // Means over the window of the estimator's path resistances; NaN without
+  // an estimator (open loop).
+  double r_ao_estimate_mean_dyn_s_cm5 = kNotMeasured, r_sys_estimate_mean_dyn_s_cm5 = kNotMeasured,
+         r_mitral_estimate_mean_dyn_s_cm5 = kNotMeasured;
+  double v_lv_tracking_rmse_ml = kNotMeasured;
+  double v_lv_estimate_rmse_ml = kNotMeasured;
+  double v_lv_head_difference_rmse_ml = kNotMeasured;
   // (mean P_AO − mean P_LA) / (R_sys · CO) − 1: zero in a periodic steady state.
   double mean_pressure_balance_error = 0;
   double valve_switches_per_beat = 0;  // openings of g2 or g3 per beat
+  // Shares of the window's control periods with each authority-limit bit set.
+  double fill_limited_fraction = 0, eject_limited_fraction = 0, supply_limited_fraction = 0;
+  long model_disagreement_steps = 0;   // over the whole run
   double liquid_volume_drift_ml = 0;   // max |ΣV(t) − ΣV(0)| over the whole run
   double liquid_volume_drift_rel = 0;
   int beats = 0;
   unsigned fault_code = 0;  // supervisor faults latched during the run (closed loop)
-  double first_fault_s = std::numeric_limits<double>::quiet_NaN();
+  double first_fault_s = kNotMeasured;
   double sim_time_s = 0, wall_time_s = 0, real_time_factor = 0;
   long plant_steps = 0, plant_rhs_evaluations = 0;
   std::vector<RunSummary> sweep;
 
+  // The authority limit that held for the largest share of the window, if
+  // that share is at least 2 %; none when the window was not measured.
+  std::optional<AuthorityLimit> authority_limit() const;
   nlohmann::json to_json() const;
 };
 
@@ -40,8 +64,7 @@ struct RunSummary {
 // beats into a RunSummary.
 class SummaryAccumulator {
  public:
-  SummaryAccumulator(int summary_beats, double hr_bpm, double r_ao_dyn_s_cm5, double r_sys_dyn_s_cm5,
-                     double total_liquid_m3);
+  SummaryAccumulator(int summary_beats, double total_liquid_m3);
 
   struct Sample {
     int beat_index;
@@ -49,36 +72,60 @@ class SummaryAccumulator {
     double v_lv_m3, total_liquid_m3, aortic_flow_m3_per_s;
     double v_ref_m3, v_lv_estimate_m3, v_lv_head_difference_m3;
     bool lv_inlet_open, lv_vent_open;
+    unsigned status;  // serial-protocol status bits
     unsigned fault_code;
+    // The estimator's path resistances (Pa·s/m³; NaN without one) and its verdict.
+    double r_ao_estimate_pa_s_per_m3, r_sys_estimate_pa_s_per_m3, r_mitral_estimate_pa_s_per_m3;
+    bool model_disagreement;
     double t_s;
   };
   void add(const Sample& s);
-  // The resistances and rate the next samples run at (scenario events).
-  void set_conditions(double hr_bpm, double r_ao_dyn_s_cm5, double r_sys_dyn_s_cm5) {
-    hr_ = hr_bpm;
-    r_ao_ = r_ao_dyn_s_cm5;
-    r_sys_ = r_sys_dyn_s_cm5;
-  }
+  // The rate and the bench's true resistances the next samples run at
+  // (scenario events); given before the first sample.
+  struct Conditions {
+    double hr_bpm, r_ao_dyn_s_cm5, r_sys_dyn_s_cm5, r_mitral_dyn_s_cm5;
+  };
+  void set_conditions(const Conditions& conditions) { conditions_ = conditions; }
   // Liquid conservation is watched over the whole run.
   void note_total_liquid(double total_liquid_m3);
   RunSummary finish(double sim_time_s, double wall_time_s) const;
 
  private:
+  // A sum of the finite values given, and how many there were.
+  struct FiniteSum {
+    double sum = 0;
+    long n = 0;
+    void add(double v) {
+      if (!std::isfinite(v)) return;
+      sum += v;
+      ++n;
+    }
+    void add(const FiniteSum& other) {
+      sum += other.sum;
+      n += other.n;
+    }
+    double mean() const { return n > 0 ? sum / double(n) : std::numeric_limits<double>::quiet_NaN(); }
+  };
+  static constexpr int kAuthorityLimitCount = 3;
   struct Beat {
     int index = -1;
     double p_lv_max = -1e300, p_lv_min = 1e300, p_ao_max = -1e300, p_ao_min = 1e300;
     double v_max = -1e300, v_min = 1e300;
     double sum_p_lv = 0, sum_p_ao = 0, sum_p_la = 0, sum_q_ao = 0;
-    double sum_track_sq = 0, sum_est_sq = 0, sum_head_sq = 0;
-    long n = 0, n_track = 0, n_est = 0, n_head = 0, switches = 0;
+    FiniteSum track_sq, estimate_sq, head_sq;  // squared V_LV errors
+    FiniteSum r_ao_estimate, r_sys_estimate, r_mitral_estimate;
+    long n = 0, switches = 0;
+    long limited[kAuthorityLimitCount] = {};  // periods with each authority-limit bit
   };
   int summary_beats_;
-  double hr_, r_ao_, r_sys_, total0_;
+  Conditions conditions_{};
+  double total0_;
   std::vector<Beat> beats_;
   bool last_inlet_ = false, last_vent_ = false, have_last_ = false;
   double max_drift_ = 0;
   unsigned faults_ = 0;
   double first_fault_s_ = std::numeric_limits<double>::quiet_NaN();
+  long model_disagreement_steps_ = 0;
 };
 
 }  // namespace hmcl::sim

@@ -73,6 +73,15 @@ struct ControllerSettings {
   double paper_a_e_lv = 0.0, paper_a_e_p1 = 0.0;
 };
 
+// How the simulated bench differs from what the controller is configured
+// with (the controller is not told): its path resistances are these factors
+// times the configured ones from the start, and its gas valves pass this much
+// more than the valve map says.
+struct PlantMismatch {
+  double r_ao_factor = 1.0, r_sys_factor = 1.0, r_mitral_factor = 1.0;
+  double valve_map_error_percent = 0.0;
+};
+
 struct EkfSettings {
   double gas_flow_relative = 0.0;
   double gas_flow_floor_kg_per_s = 0.0;
@@ -81,6 +90,9 @@ struct EkfSettings {
   double prior_liquid_sigma_ml = 0.0;
   double innovation_gate_sigma = 0.0;
   double model_error_mmhg = 0.0;  // one-step prediction error of the discrete model, as seen by a sensor
+  double path_conductance_prior_sigma = 0.0;       // relative, at start and after a model disagreement
+  double path_conductance_walk_per_sqrt_s = 0.0;   // relative random walk
+  double path_conductance_min = 0.0, path_conductance_max = 0.0;  // bounds of R_configured / R_estimated
 };
 
 struct SafetySettings {
@@ -94,8 +106,9 @@ struct SafetySettings {
 // arrives as it would over the serial link.
 struct ScenarioEvent {
   double t_s = 0.0;
-  enum class Kind { set_resistance, command } kind = Kind::command;
+  enum class Kind { set_resistance, set_sensor_bias, command } kind = Kind::command;
   std::string resistance_key;  // r_ao_dyn_s_cm5, r_sys_dyn_s_cm5 or r_mitral_dyn_s_cm5
+  int sensor_channel = 0;      // set_sensor_bias: sensors.bias_mmhg[channel] becomes value
   int command_code = 0;        // telemetry::CommandCode
   double value = 0.0;
   std::string name;            // "events[i]", for messages
@@ -122,6 +135,7 @@ struct Scenario {
   InitialConditions initial;
   model::GasConductances<double> g_max = model::GasConductances<double>::Zero();
   PlantOptions plant;
+  PlantMismatch plant_mismatch;
   SensorSettings sensors;
   OpenLoopSettings open_loop;
   CoreScalar core_scalar = CoreScalar::float64;
@@ -134,6 +148,8 @@ struct Scenario {
   nlohmann::json document;  // the merged, validated document
 
   model::BenchState<double> initial_state() const;
+  // The bench as built: the configured one with the plant's resistance factors.
+  model::BenchParameters<double> plant_bench() const;
   // Control periods in the run: t = k·control_period_s for k < period_count().
   long period_count() const;
   // The same scenario at another heart rate (for sweeps).
@@ -142,7 +158,7 @@ struct Scenario {
 
 struct ScenarioRequest {
   std::optional<std::string> file;           // a scenario file path
-  std::optional<std::string> name;           // or a shipped scenario: pv, as, svr, hr
+  std::optional<std::string> name;           // or a shipped scenario: pv, as, svr, hr, as-step, svr-step
   std::vector<std::string> overrides;        // "key.path=value"
   std::optional<double> duration_s;
   std::optional<std::uint64_t> seed;

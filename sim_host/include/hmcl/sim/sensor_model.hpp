@@ -23,6 +23,8 @@ class SensorModel {
   SensorModel(const SensorSettings& settings, double atmospheric_pressure_pa, std::uint64_t seed);
 
   AdcSample sample(const model::BenchPressures<double>& absolute_pa);
+  // A transducer's offset changes (a scenario event: a sensor that fails).
+  void set_bias_mmhg(int channel, double bias_mmhg) { settings_.bias_mmhg[static_cast<std::size_t>(channel)] = bias_mmhg; }
 
   // The counts → gauge-Pa line of an ideal sensor over this range (what a
   // calibrated board reports); exact inverse of the quantiser's midpoints.

@@ -1,0 +1,252 @@
+// The estimator's path conductance scales c = R_configured / R_actual
+// (estimation/ekf.hpp, docs/control.md §6): their rows of F against finite
+// differences of the model, that they learn a bench whose resistances differ
+// from the configuration, their bounds, and the gate's verdict that tells one
+// disagreeing sensor from a model that all channels disagree with.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ekf_test_support.hpp"
+#include "hmcl/estimation/ekf.hpp"
+
+namespace hmcl {
+namespace {
+
+using estimation::Ekf;
+using estimation::EkfTuning;
+using estimation::kAorticConductanceScale;
+using estimation::kFilterStateSize;
+using estimation::kMitralConductanceScale;
+using estimation::kSystemicConductanceScale;
+using Filter = Ekf<double>;
+
+EkfTuning<double> parameter_tuning() {
+  EkfTuning<double> t = test::design_tuning();
+  t.innovation_gate_sigma = 6.0;
+  t.path_conductance_prior_sigma = 0.3;
+  t.path_conductance_walk_per_sqrt_s = 0.02;
+  t.path_conductance_min = 0.05;
+  t.path_conductance_max = 20.0;
+  return t;
+}
+
+// A state with both heart valves' pressure differences far from zero, so
+// that a small change of R does not switch a valve: filling (mitral open).
+model::BenchState<double> filling_state(const model::BenchParameters<double>& b) {
+  return test::state_from(b, 160, 2, 80, 80, 300, 12, 500);
+}
+model::BenchState<double> ejecting_state(const model::BenchParameters<double>& b) {
+  return test::state_from(b, 160, 120, 100, 80, 300, 12, 500);
+}
+
+// With P zero except a unit variance on scale i and no process noise,
+// F·P·Fᵀ puts Δt·∂f/∂c_i in column i of the bench rows: compare it with a
+// central difference of the Euler step in the resistance R_configured/c_i.
+TEST(EkfParameters, ScaleColumnsOfTheJacobianMatchFiniteDifferences) {
+  const auto b = test::test_bench();
+  const double dt = 1e-3;
+  EkfTuning<double> silent{};
+  for (const auto& x : {filling_state(b), ejecting_state(b)}) {
+    for (int i = kMitralConductanceScale; i < kFilterStateSize; ++i) {
+      Filter::FilterState z = Filter::FilterState::Zero();
+      z.head<7>() = x;
+      z.tail<3>().setOnes();
+      Filter::FilterCovariance p = Filter::FilterCovariance::Zero();
+      p(i, i) = 1.0;
+      Filter ekf;
+      ekf.reset_to(z, p);
+      ekf.predict(b, model::GasConductances<double>::Zero(), dt, silent);
+
+      auto euler = [&](double scale) {
+        Filter::FilterState zs = z;
+        zs[i] = scale;
+        Filter e;
+        e.reset_to(zs, Filter::FilterCovariance::Zero());
+        e.predict(b, model::GasConductances<double>::Zero(), dt, silent);
+        return e.state();
+      };
+      const double h = 1e-6;
+      const model::BenchState<double> derivative = (euler(1 + h) - euler(1 - h)) / (2 * h);
+      for (int r = 0; r < 7; ++r) {
+        EXPECT_NEAR(ekf.filter_covariance()(r, i), derivative[r], 1e-6 * derivative.cwiseAbs().maxCoeff() + 1e-18)
+            << "row " << r << " scale " << i;
+      }
+      EXPECT_EQ(ekf.filter_covariance()(i, i), 1.0);  // a random walk: F's row is the identity's
+    }
+  }
+}
+
+// The liquid paths exchange volume only: whatever c does, the total liquid of
+// the prediction and its covariance row sum stay as they were.
+TEST(EkfParameters, ScalesMoveLiquidBetweenTanksOnly) {
+  const auto b = test::test_bench();
+  Filter::FilterState z = Filter::FilterState::Zero();
+  z.head<7>() = filling_state(b);
+  z.tail<3>() << 1.3, 0.7, 1.1;
+  Filter::FilterCovariance p = Filter::FilterCovariance::Zero();
+  p.bottomRightCorner<3, 3>().setIdentity();
+  Filter ekf;
+  ekf.reset_to(z, p);
+  ekf.predict(b, model::GasConductances<double>::Zero(), 1e-3, EkfTuning<double>{});
+  for (int i = kMitralConductanceScale; i < kFilterStateSize; ++i) {
+    const auto& q = ekf.filter_covariance();
+    const double total = q(model::kLvLiquidVolume, i) + q(model::kAoLiquidVolume, i) + q(model::kLaLiquidVolume, i);
+    EXPECT_NEAR(total, 0.0, 1e-12 * std::abs(q(model::kLvLiquidVolume, i)) + 1e-24) << "scale " << i;
+  }
+  EXPECT_NEAR(model::total_liquid_volume(ekf.state()), model::total_liquid_volume(filling_state(b)), 1e-15);
+}
+
+// On the design model whose resistances differ from the filter's
+// configuration by −30 % … +50 %, the scales find R_configured/R_true.
+TEST(EkfParameters, LearnTheBenchsResistancesOnTheDesignModel) {
+  const double factor[3] = {1.3, 0.7, 1.5};  // mitral, aortic, systemic: R_true / R_configured
+  const auto configured = test::test_bench();
+  auto truth_bench = configured;
+  truth_bench.mitral_resistance_pa_s_per_m3 *= factor[0];
+  truth_bench.aortic_resistance_pa_s_per_m3 *= factor[1];
+  truth_bench.systemic_resistance_pa_s_per_m3 *= factor[2];
+  test::DesignModelRun run(7, 60.0, truth_bench);
+  const EkfTuning<double> tuning = parameter_tuning();
+  Filter ekf;
+  ekf.initialize(configured, run.measure(), 0x7F, test::DesignModelRun::sigmas<double>(), tuning);
+  std::array<estimation::FuseResult, 7> fused{};
+  for (int k = 0; k < 10000; ++k) {
+    const auto g = run.step();
+    ekf.predict(configured, g, test::DesignModelRun::kDt, tuning);
+    ekf.fuse_sample(configured, run.measure(), 0x7F, test::DesignModelRun::sigmas<double>(),
+                    tuning.innovation_gate_sigma, fused, tuning);
+  }
+  EXPECT_NEAR(ekf.mitral_resistance(configured) / truth_bench.mitral_resistance_pa_s_per_m3, 1.0, 0.03);
+  EXPECT_NEAR(ekf.aortic_resistance(configured) / truth_bench.aortic_resistance_pa_s_per_m3, 1.0, 0.03);
+  EXPECT_NEAR(ekf.systemic_resistance(configured) / truth_bench.systemic_resistance_pa_s_per_m3, 1.0, 0.03);
+  EXPECT_NEAR(ekf.state()[model::kLvLiquidVolume], run.truth()[model::kLvLiquidVolume], units::ml_to_m3(0.5));
+}
+
+struct GateCase {
+  Filter ekf;
+  model::BenchPressures<double> z;
+  std::array<double, 7> sigma;
+};
+
+GateCase settled_filter() {
+  const auto b = test::test_bench();
+  GateCase c;
+  Filter::FilterState x = Filter::FilterState::Zero();
+  x.head<7>() = filling_state(b);
+  x.tail<3>().setOnes();
+  Filter::FilterCovariance p = Filter::FilterCovariance::Zero();
+  for (int i = 0; i < 7; ++i) p(i, i) = 1e-14;  // an estimate good to a fraction of a ml / mg
+  for (int i = 7; i < kFilterStateSize; ++i) p(i, i) = 1e-4;
+  c.ekf.reset_to(x, p);
+  c.z = model::bench_pressures(b, model::BenchState<double>(x.head<7>()));
+  c.sigma.fill(0.5 * units::kPaPerMmHg);
+  return c;
+}
+
+TEST(EkfParameters, OneChannelBeyondTheGateIsASensorToReject) {
+  const auto b = test::test_bench();
+  const auto tuning = parameter_tuning();
+  GateCase c = settled_filter();
+  c.z[model::kAoGasPressure] += 10 * units::kPaPerMmHg;  // 20σ on one channel
+  const double c_sys_variance = c.ekf.filter_covariance()(kSystemicConductanceScale, kSystemicConductanceScale);
+  std::array<estimation::FuseResult, 7> fused{};
+  const auto verdict = c.ekf.fuse_sample(b, c.z, 0x7F, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
+  EXPECT_FALSE(verdict.model_disagreement);
+  EXPECT_EQ(verdict.outside_gate_mask, 1u << model::kAoGasPressure);
+  EXPECT_FALSE(fused[model::kAoGasPressure].accepted);
+  for (int ch = 0; ch < 7; ++ch) {
+    if (ch != model::kAoGasPressure) {
+      EXPECT_TRUE(fused[ch].accepted) << ch;
+    }
+  }
+  EXPECT_LE(c.ekf.filter_covariance()(kSystemicConductanceScale, kSystemicConductanceScale), c_sys_variance);
+}
+
+TEST(EkfParameters, TwoChannelsBeyondTheGateAreTheModelAndReleaseTheScales) {
+  const auto b = test::test_bench();
+  const auto tuning = parameter_tuning();
+  GateCase c = settled_filter();
+  // What a clamp on the systemic tube does within a few periods: the AO
+  // tank's pressures both read high.
+  c.z[model::kAoGasPressure] += 10 * units::kPaPerMmHg;
+  c.z[model::kAoPressure] += 10 * units::kPaPerMmHg;
+  std::array<estimation::FuseResult, 7> fused{};
+  const auto verdict = c.ekf.fuse_sample(b, c.z, 0x7F, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
+  EXPECT_TRUE(verdict.model_disagreement);
+  EXPECT_EQ(verdict.outside_gate_mask, (1u << model::kAoGasPressure) | (1u << model::kAoPressure));
+  for (int ch = 0; ch < 7; ++ch) EXPECT_TRUE(fused[ch].accepted) << ch;
+  // Released to the prior (0.09) before the fusion, which can only shrink
+  // it: a hundred times the settled 1e-4 at least.
+  const double prior = tuning.path_conductance_prior_sigma * tuning.path_conductance_prior_sigma;
+  for (int i = kMitralConductanceScale; i < kFilterStateSize; ++i) {
+    EXPECT_GT(c.ekf.filter_covariance()(i, i), 1e-2) << i;
+    EXPECT_LE(c.ekf.filter_covariance()(i, i), prior) << i;
+  }
+  EXPECT_TRUE(c.ekf.healthy(b));
+}
+
+// A NaN reading is outside every gate; alone it is rejected, and even in a
+// model disagreement it is never fused.
+TEST(EkfParameters, ANonFiniteReadingIsNeverFused) {
+  const auto b = test::test_bench();
+  const auto tuning = parameter_tuning();
+  GateCase c = settled_filter();
+  c.z[model::kLaPressure] = std::numeric_limits<double>::quiet_NaN();
+  c.z[model::kAoPressure] += 10 * units::kPaPerMmHg;
+  std::array<estimation::FuseResult, 7> fused{};
+  const auto verdict = c.ekf.fuse_sample(b, c.z, 0x7F, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
+  EXPECT_TRUE(verdict.model_disagreement);
+  EXPECT_FALSE(fused[model::kLaPressure].accepted);
+  EXPECT_TRUE(c.ekf.healthy(b));
+}
+
+// The scales stay inside [min, max] whatever the samples say: a scale next
+// to each bound, correlated with V_AO, and a 2σ P_AO reading that asks it
+// to step past the bound.
+TEST(EkfParameters, ScalesAreHeldInsideTheirBounds) {
+  const auto b = test::test_bench();
+  auto tuning = parameter_tuning();
+  tuning.path_conductance_min = 0.8;
+  tuning.path_conductance_max = 1.25;
+  struct Case {
+    double start, reading_sigmas, bound;
+  };
+  for (const Case k : {Case{1.249, +2.0, 1.25}, Case{0.801, -2.0, 0.8}, Case{1.0, +2.0, 0.0}}) {
+    GateCase c = settled_filter();
+    Filter::FilterState x = c.ekf.filter_state();
+    x[kSystemicConductanceScale] = k.start;
+    Filter::FilterCovariance p = c.ekf.filter_covariance();
+    p(kSystemicConductanceScale, kSystemicConductanceScale) = 1e-2;
+    p(model::kAoLiquidVolume, kSystemicConductanceScale) = p(kSystemicConductanceScale, model::kAoLiquidVolume) =
+        0.9 * std::sqrt(p(model::kAoLiquidVolume, model::kAoLiquidVolume) * 1e-2);
+    c.ekf.reset_to(x, p);
+    c.z[model::kAoPressure] += k.reading_sigmas * c.sigma[model::kAoPressure];
+    std::array<estimation::FuseResult, 7> fused{};
+    c.ekf.fuse_sample(b, c.z, 1u << model::kAoPressure, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
+    ASSERT_TRUE(fused[model::kAoPressure].accepted);
+    const double scale = c.ekf.filter_state()[kSystemicConductanceScale];
+    if (k.bound > 0.0) {
+      EXPECT_EQ(scale, k.bound) << "from " << k.start;
+    } else {
+      // Inside the bounds the update is left as it is: it moved by > 0.02.
+      EXPECT_GT(std::abs(scale - k.start), 0.02);
+    }
+  }
+}
+
+TEST(EkfParameters, StartAtOneWithThePriorVarianceAndReportResistances) {
+  const auto b = test::test_bench();
+  const auto tuning = parameter_tuning();
+  Filter ekf;
+  ekf.initialize(b, model::bench_pressures(b, filling_state(b)), 0x7F, test::DesignModelRun::sigmas<double>(), tuning);
+  for (int i = kMitralConductanceScale; i < kFilterStateSize; ++i) {
+    EXPECT_EQ(ekf.filter_state()[i], 1.0);
+    EXPECT_DOUBLE_EQ(ekf.filter_covariance()(i, i), 0.09);
+  }
+  EXPECT_EQ(ekf.systemic_resistance(b), b.systemic_resistance_pa_s_per_m3);
+  EXPECT_EQ(ekf.estimated_bench(b).aortic_resistance_pa_s_per_m3, b.aortic_resistance_pa_s_per_m3);
+}
+
+}  // namespace
+}  // namespace hmcl
