@@ -208,6 +208,16 @@ TEST(ConfigBoot, TelemetryCarriesTheCoreControllersEstimates) {
   EXPECT_GT(t.collective_capacitance_mg_per_mmhg, 0.0f);
   EXPECT_EQ(t.fault_code, 0u);
   EXPECT_NEAR(t.p1_mmhg, 2184.0f * 300.0f / 4095.0f, 0.01f) << "gauge pressures through the configuration's calibration";
+  // The estimator's path resistances, in dyn·s/cm⁵, as the controller used them.
+  EXPECT_EQ(t.r_ao_estimate_dyn_s_cm5, units::pa_s_m3_to_dyn_s_cm5(report.aortic_resistance_estimate));
+  EXPECT_EQ(t.r_sys_estimate_dyn_s_cm5, units::pa_s_m3_to_dyn_s_cm5(report.systemic_resistance_estimate));
+  EXPECT_EQ(t.r_mitral_estimate_dyn_s_cm5, units::pa_s_m3_to_dyn_s_cm5(report.mitral_resistance_estimate));
+  // The rig's still samples say that no liquid flows, so the estimates move
+  // away from the pv prior, but only within the scales' bounds [0.05, 20].
+  EXPECT_GE(t.r_sys_estimate_dyn_s_cm5, 1500.0f / 20.0f);
+  EXPECT_LE(t.r_sys_estimate_dyn_s_cm5, 1500.0f / 0.05f);
+  EXPECT_GE(t.r_ao_estimate_dyn_s_cm5, 34.0f / 20.0f);
+  EXPECT_LE(t.r_ao_estimate_dyn_s_cm5, 34.0f / 0.05f);
 }
 
 TEST(ConfigUpload, ValidBlobIsAppliedWhileStoppedAndAckedWithItsCrc) {
