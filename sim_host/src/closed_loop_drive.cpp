@@ -37,6 +37,7 @@ class ClosedLoopDrive final : public Drive {
     d.r_ao_estimate_pa_s_per_m3 = double(r.aortic_resistance_estimate);
     d.r_sys_estimate_pa_s_per_m3 = double(r.systemic_resistance_estimate);
     d.model_disagreement = r.model_disagreement;
+    d.supervisor = supervisor_channels(state_.supervisor, config_.safety.max_rejected_steps);
     return d;
   }
 

@@ -225,18 +225,33 @@ class ScratchFolder {
   std::string path_, problem_;
 };
 
-std::string fault_list(unsigned code) {
+// "overpressure, sensor_implausible on p_ao_gas": the faults a run latched,
+// with the channels sensor_implausible latched on.
+std::string fault_list(const hmcl::sim::RunSummary& r) {
   std::string names;
   for (unsigned bit = 0; bit < hmcl::safety::faults::kCount; ++bit) {
-    if (code & (1u << bit)) names += (names.empty() ? "" : ", ") + std::string(hmcl::safety::faults::name(bit));
+    if (!(r.fault_code & (1u << bit))) continue;
+    names += (names.empty() ? "" : ", ") + std::string(hmcl::safety::faults::name(bit));
+    if ((1u << bit) != hmcl::safety::faults::kSensorImplausible) continue;
+    const auto channels = r.implausible_channels();
+    for (std::size_t i = 0; i < channels.size(); ++i) names += (i == 0 ? " on " : " and ") + std::string(channels[i]);
   }
   return names;
 }
 
+// "FAULT at t = 6.050 s: sensor_implausible on p_ao_gas — " before the
+// figures of a run the supervisor stopped; empty for one it did not.
+std::string fault_mark(const hmcl::sim::RunSummary& r) {
+  if (r.fault_code == 0) return "";
+  char time[32];
+  std::snprintf(time, sizeof time, "%.3f", r.first_fault_s);
+  return "FAULT at t = " + std::string(time) + " s: " + fault_list(r) + " — ";
+}
+
 void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r) {
   if (r.fault_code != 0) {
-    std::printf("FAULT at t = %.3f s: %s — the valves went to the safe state; the figures below are not of a "
-                "controlled run\n", r.first_fault_s, fault_list(r.fault_code).c_str());
+    std::printf("%sthe valves went to the safe state; the figures below are not of a controlled run\n",
+                fault_mark(r).c_str());
   }
   std::printf("scenario %s: %d beats at %.0f bpm (R_AO %.0f, R_sys %.0f dyn·s/cm⁵)\n", s.name.c_str(), r.beats,
               r.hr_bpm, r.r_ao_dyn_s_cm5, r.r_sys_dyn_s_cm5);
@@ -257,6 +272,16 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
     std::printf("  model disagreement in %ld step%s: the estimator relearned the bench's resistances\n",
                 r.model_disagreement_steps, r.model_disagreement_steps == 1 ? "" : "s");
   }
+  if (r.rejected_samples_per_channel) {
+    std::string rejected;  // "p_ao_gas 14000, p_ao 3": the channels with any
+    for (std::size_t ch = 0; ch < r.rejected_samples_per_channel->size(); ++ch) {
+      if (const auto n = (*r.rejected_samples_per_channel)[ch]; n != 0) {
+        rejected += (rejected.empty() ? "" : ", ") + std::string(hmcl::sim::kPressureChannelNames[ch]) + " " +
+                    std::to_string(n);
+      }
+    }
+    if (!rejected.empty()) std::printf("  samples the innovation gate rejected: %s\n", rejected.c_str());
+  }
   if (const auto limit = r.authority_limit()) {
     std::printf("  authority limit: %s %.0f %% of the summary beats — %s\n", limit->name, 100.0 * limit->fraction,
                 limit->hint);
@@ -268,12 +293,13 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
   std::printf("  liquid drift %.3g ml   %.1f s simulated in %.2f s (%.0fx real time)\n", r.liquid_volume_drift_ml,
               r.sim_time_s, r.wall_time_s, r.real_time_factor);
   for (const auto& w : r.sweep) {
+    std::printf("  sweep %5.0f bpm: %s", w.hr_bpm, fault_mark(w).c_str());
     if (w.beats == 0) {
-      std::printf("  sweep %5.0f bpm: no complete beat (%s)\n", w.hr_bpm, fault_list(w.fault_code).c_str());
+      std::printf("no complete beat\n");
       continue;
     }
-    std::printf("  sweep %5.0f bpm: SV %5.1f ml  CO %.2f L/min  P_LV %5.1f/%4.1f  P_AO %5.1f/%5.1f mmHg", w.hr_bpm,
-                w.sv_ml, w.co_l_min, w.p_lv_max_mmhg, w.p_lv_min_mmhg, w.p_ao_max_mmhg, w.p_ao_min_mmhg);
+    std::printf("SV %5.1f ml  CO %.2f L/min  P_LV %5.1f/%4.1f  P_AO %5.1f/%5.1f mmHg", w.sv_ml, w.co_l_min,
+                w.p_lv_max_mmhg, w.p_lv_min_mmhg, w.p_ao_max_mmhg, w.p_ao_min_mmhg);
     if (const auto limit = w.authority_limit()) std::printf("  %s %.0f %%", limit->name, 100.0 * limit->fraction);
     std::printf("\n");
   }
@@ -387,13 +413,19 @@ void check_target(const Options& o) {
   }
 }
 
+// How messages name the main run and each sweep run.
+std::string main_run_name(const hmcl::sim::Scenario& s) {
+  return "the run at " + hmcl::sim::format_number(s.heart_rate_bpm) + " bpm";
+}
+std::string sweep_run_name(const hmcl::sim::Scenario& s, std::size_t i) {
+  return "the sweep run at " + hmcl::sim::format_number(s.sweep_heart_rates_bpm[i]) + " bpm";
+}
+
 // The main run and each sweep run, with their names in messages.
 template <typename Visit>
 void for_each_run(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& summary, Visit visit) {
-  visit("the run at " + hmcl::sim::format_number(s.heart_rate_bpm) + " bpm", summary);
-  for (std::size_t i = 0; i < summary.sweep.size(); ++i) {
-    visit("the sweep run at " + hmcl::sim::format_number(s.sweep_heart_rates_bpm[i]) + " bpm", summary.sweep[i]);
-  }
+  visit(main_run_name(s), summary);
+  for (std::size_t i = 0; i < summary.sweep.size(); ++i) visit(sweep_run_name(s, i), summary.sweep[i]);
 }
 
 }  // namespace
@@ -436,9 +468,13 @@ int main(int argc, char** argv) {
 
   hmcl::sim::RunSummary summary;
   std::optional<hmcl::sim::LockstepReport> target_report;
+  std::string failing_run;  // named when a failure could be in one of several runs
   try {
+    // The CSV and the log record the main run, but are committed only once
+    // every sweep run is done too: a run that fails leaves them as .partial.
     std::optional<hmcl::sim::LinkLogWriter> log;
     if (o.log) log.emplace(*o.log);
+    hmcl::sim::OutputFile csv_file(csv);
     const auto run_on_target = [&](const hmcl::sim::Scenario& s, const hmcl::sim::RunOutputs& outputs,
                                    hmcl::sim::LinkLogWriter* run_log, bool keep_report) {
       const auto drive = make_target_drive(o, s, run_log);
@@ -449,21 +485,29 @@ int main(int argc, char** argv) {
       }
       return result;
     };
-    summary = run_on_target(scenario, {csv, o.quiet}, log ? &*log : nullptr, true);
-    if (log) log->commit();
-    for (const auto& sweep_run : sweep_runs) {
-      summary.sweep.push_back(run_on_target(sweep_run, {std::nullopt, true}, nullptr, false));
+    if (!sweep_runs.empty()) failing_run = main_run_name(scenario);
+    summary = run_on_target(scenario, {std::nullopt, o.quiet, &csv_file}, log ? &*log : nullptr, true);
+    for (std::size_t i = 0; i < sweep_runs.size(); ++i) {
+      failing_run = sweep_run_name(scenario, i);
+      summary.sweep.push_back(run_on_target(sweep_runs[i], {std::nullopt, true}, nullptr, false));
     }
+    failing_run.clear();
+    std::string summary_text;
     if (o.summary) {
       nlohmann::json j = summary.to_json();
       j["scenario"] = scenario.name;
       j["seed"] = scenario.seed;
       j["control_period_s"] = scenario.control_period_s;
       if (target_report) j["target"] = target_json(o, *target_report);
-      hmcl::sim::write_file_atomically(*o.summary, j.dump(2) + "\n");
+      summary_text = j.dump(2) + "\n";
     }
+    if (!csv_file.commit()) throw hmcl::sim::RunError("cannot write CSV '" + *csv + "' (disk full?)");
+    if (log) log->commit();
+    // Last, so that a summary is there only when everything else is whole.
+    if (o.summary) hmcl::sim::write_file_atomically(*o.summary, summary_text);
   } catch (const std::exception& e) {  // RunError, LinkError, and any other failure of the run
-    std::cerr << "hmcl-sim: run failed: " << e.what() << "\n";
+    std::cerr << "hmcl-sim: run failed" << (failing_run.empty() ? "" : " in " + failing_run) << ": " << e.what()
+              << "\n";
     for (const auto& kept : {o.csv, o.log, o.summary}) {
       if (!kept) continue;
       const std::string partial = hmcl::sim::output_destination(*kept).path + ".partial";
@@ -493,7 +537,7 @@ int main(int argc, char** argv) {
   std::string faulted;  // "the run at 60 bpm (overpressure), ..."
   for_each_run(scenario, summary, [&](const std::string& run, const hmcl::sim::RunSummary& r) {
     if (r.fault_code != 0) {
-      faulted += (faulted.empty() ? "" : ", ") + run + " (" + fault_list(r.fault_code) + ")";
+      faulted += (faulted.empty() ? "" : ", ") + run + " (" + fault_list(r) + ")";
     } else if (r.beats < scenario.summary_beats) {  // the scenario was checked to hold enough, but for stops
       std::cerr << "hmcl-sim: warning: the summary of " << run << " covers " << r.beats
                 << " complete beats, fewer than summary_beats = " << scenario.summary_beats

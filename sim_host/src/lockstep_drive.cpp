@@ -39,7 +39,8 @@ telemetry::ValveCommand expected_frame(const control::ValveOutputs<float>& out) 
   return frame;
 }
 
-DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::ControlState<float>& mirror) {
+DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::ControlState<float>& mirror,
+                          const control::ControlConfig<float>& mirror_config) {
   const auto& r = mirror.report;
   DriveStep d;
   d.drives_valve_codes = true;
@@ -58,6 +59,7 @@ DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::C
   d.r_ao_estimate_pa_s_per_m3 = double(r.aortic_resistance_estimate);
   d.r_sys_estimate_pa_s_per_m3 = double(r.systemic_resistance_estimate);
   d.model_disagreement = r.model_disagreement;
+  d.supervisor = supervisor_channels(mirror.supervisor, mirror_config.safety.max_rejected_steps);
   return d;
 }
 
@@ -298,7 +300,7 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
   compare_with_mirror(k, frame, mirror);
   report_.step_cycles.push_back(frame.step_cycles);
   ++report_.periods;
-  DriveStep d = drive_step_from(frame, mirror_state_);
+  DriveStep d = drive_step_from(frame, mirror_state_, mirror_config_);
   if (k == 0) start_run(k);  // the EKF has started on this first sample; now the run can
   return d;
 }

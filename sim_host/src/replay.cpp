@@ -183,6 +183,16 @@ class Replayer {
   };
 
   void config_chunk(const telemetry::ConfigChunk& chunk, const FrameAt& where) {
+    // The firmware refuses such a chunk (rejected_bad_length) and stores nothing; so does the replay. Its
+    // `length` is a byte off the wire: trusted, it would copy past the end of `data`.
+    if (chunk.length == 0 || chunk.length > telemetry::kConfigChunkDataSize ||
+        std::size_t{chunk.offset} + chunk.length > chunk.total_length) {
+      bad_frame(where + ": ConfigChunk at offset " + std::to_string(chunk.offset) + " says it holds " +
+                std::to_string(chunk.length) + " bytes of a " + std::to_string(chunk.total_length) +
+                "-byte configuration; a chunk holds 1 to " + std::to_string(telemetry::kConfigChunkDataSize) +
+                ", within the configuration");
+      return;
+    }
     if (chunk.offset == 0) {
       blob_.clear();
       recent_bad_frame_.clear();

@@ -119,7 +119,8 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
 
   BenchPlant plant(s.plant_bench(), s.plant, s.initial_state());
   SensorModel sensors(s.sensors, s.bench.atmospheric_pressure_pa, s.seed);
-  OutputFile csv(outputs.csv_path);  // whole, or kept as .partial
+  OutputFile own_csv(outputs.csv ? std::nullopt : outputs.csv_path);  // whole, or kept as .partial
+  OutputFile& csv = outputs.csv ? *outputs.csv : own_csv;
   if (csv.failed()) throw RunError("cannot write CSV '" + csv.path() + "'");
   if (csv.get()) std::fputs(csv_header().c_str(), csv.get());
   SummaryAccumulator acc(s.summary_beats, model::total_liquid_volume(s.initial_state()));
@@ -190,7 +191,8 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
              .r_sys_estimate_pa_s_per_m3 = d.r_sys_estimate_pa_s_per_m3,
              .r_mitral_estimate_pa_s_per_m3 = d.r_mitral_estimate_pa_s_per_m3,
              .model_disagreement = d.model_disagreement,
-             .t_s = t});
+             .t_s = t,
+             .supervisor = d.supervisor});
     try {
       plant.advance(d.conductances, dt);
     } catch (const std::runtime_error& e) {
@@ -200,7 +202,7 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
   }
   acc.note_total_liquid(model::total_liquid_volume(plant.state()));
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  if (!csv.commit()) throw RunError("cannot write CSV '" + csv.path() + "' (disk full?)");
+  if (!own_csv.commit()) throw RunError("cannot write CSV '" + csv.path() + "' (disk full?)");
   RunSummary summary = acc.finish(double(periods) * dt, wall);
   const auto stats = plant.statistics();
   summary.plant_steps = stats.steps;

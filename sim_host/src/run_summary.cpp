@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/telemetry/frames.hpp"
 #include "hmcl/units.hpp"
 
@@ -50,7 +51,18 @@ std::optional<AuthorityLimit> RunSummary::authority_limit() const {
   return largest;
 }
 
+std::vector<const char*> RunSummary::implausible_channels() const {
+  std::vector<const char*> names;
+  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+    if ((implausible_channel_mask >> ch) & 1u) names.push_back(kPressureChannelNames[std::size_t(ch)]);
+  }
+  return names;
+}
+
 nlohmann::json RunSummary::to_json() const {
+  // One key says whether anything faulted; each sweep entry says where.
+  unsigned faults_of_every_run = fault_code;
+  for (const auto& s : sweep) faults_of_every_run |= s.fault_code;
   nlohmann::json j = {
       {"p_lv_max_mmhg", number_or_null(p_lv_max_mmhg)}, {"p_lv_min_mmhg", number_or_null(p_lv_min_mmhg)},
       {"p_lv_mean_mmhg", number_or_null(p_lv_mean_mmhg)}, {"p_ao_max_mmhg", number_or_null(p_ao_max_mmhg)},
@@ -69,7 +81,10 @@ nlohmann::json RunSummary::to_json() const {
       {"valve_switches_per_beat", number_or_null(valve_switches_per_beat)},
       {"model_disagreement_steps", model_disagreement_steps},
       {"liquid_volume_drift_ml", liquid_volume_drift_ml}, {"liquid_volume_drift_rel", liquid_volume_drift_rel},
-      {"beats", beats}, {"fault_code", fault_code}, {"first_fault_s", number_or_null(first_fault_s)}, {"sim_time_s", sim_time_s}, {"wall_time_s", wall_time_s},
+      {"beats", beats}, {"fault_code", faults_of_every_run}, {"first_fault_s", number_or_null(first_fault_s)},
+      {"rejected_samples_per_channel",
+       rejected_samples_per_channel ? nlohmann::json(*rejected_samples_per_channel) : nlohmann::json()},
+      {"implausible_channels", implausible_channels()}, {"sim_time_s", sim_time_s}, {"wall_time_s", wall_time_s},
       {"real_time_factor", real_time_factor}, {"plant_steps", plant_steps},
       {"plant_rhs_evaluations", plant_rhs_evaluations}};
   for (const auto& kind : kAuthorityLimits) {
@@ -98,6 +113,16 @@ void SummaryAccumulator::add(const Sample& s) {
   note_total_liquid(s.total_liquid_m3);
   if (s.fault_code != 0 && faults_ == 0) first_fault_s_ = s.t_s;
   faults_ |= s.fault_code;
+  if (s.supervisor) {
+    rejected_samples_ = s.supervisor->rejected_samples;
+    // The step sensor_implausible latches (again, after a clear_faults), the
+    // channels beyond the limit are the ones it latched on.
+    constexpr unsigned kImplausible = safety::faults::kSensorImplausible;
+    if ((s.fault_code & kImplausible) && !(last_fault_code_ & kImplausible)) {
+      implausible_mask_ |= s.supervisor->implausible_mask;
+    }
+  }
+  last_fault_code_ = s.fault_code;
   model_disagreement_steps_ += s.model_disagreement;
   if (beats_.empty() || beats_.back().index != s.beat_index) {
     beats_.push_back(Beat{});
@@ -141,6 +166,8 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
   r.r_mitral_dyn_s_cm5 = conditions_.r_mitral_dyn_s_cm5;
   r.fault_code = faults_;
   r.first_fault_s = first_fault_s_;
+  r.rejected_samples_per_channel = rejected_samples_;
+  r.implausible_channel_mask = implausible_mask_;
   r.model_disagreement_steps = model_disagreement_steps_;
   // A beat is complete once the next one has begun; the last one never is.
   const int complete = beats_.empty() ? 0 : static_cast<int>(beats_.size()) - 1;

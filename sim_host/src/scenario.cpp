@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iterator>
 #include <set>
+#include <span>
 #include <sstream>
 #include <string_view>
 
@@ -25,8 +26,14 @@ namespace {
 
 using nlohmann::json;
 
-// Where the parser is (e.g. "events[1].t_s"), and a key given twice in one
-// object: nlohmann::json keeps the last silently, which would hide a typo.
+// Deeper than any key of the schema (defaults.json nests 5 levels), far
+// below what the recursive copy, merge and dump of nlohmann::json take
+// before the stack overflows (10⁶ levels inside `events` did).
+constexpr std::size_t kMaxNesting = 64;
+
+// Where the parser is (e.g. "events[1].t_s"), a key given twice in one
+// object (nlohmann::json keeps the last silently, which would hide a typo),
+// and nesting beyond kMaxNesting, refused before it is built.
 class KeyTracker {
  public:
   explicit KeyTracker(std::string prefix) : prefix_(std::move(prefix)) {}
@@ -34,8 +41,16 @@ class KeyTracker {
   bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
     using Event = json::parse_event_t;
     switch (event) {
-      case Event::object_start: levels_.push_back({true}); break;
-      case Event::array_start: levels_.push_back({false}); break;
+      case Event::object_start:
+      case Event::array_start:
+        if (levels_.size() == kMaxNesting) {
+          const std::string key = nesting_key();
+          throw ConfigError(key, (key.empty() ? std::string("the JSON") : "key '" + key + "'") +
+                                     " nests arrays or objects more than " + std::to_string(kMaxNesting) +
+                                     " levels deep");
+        }
+        levels_.push_back({event == Event::object_start});
+        break;
       case Event::key: {
         Level& level = levels_.back();
         level.key = parsed.get<std::string>();
@@ -53,11 +68,18 @@ class KeyTracker {
   }
 
   // The key whose value is being read.
-  std::string path() const {
+  std::string path() const { return path(levels_.size()); }
+
+ private:
+  // The key of the outermost `depth` levels.
+  std::string path(std::size_t depth) const {
     std::string p = prefix_;
-    for (const Level& level : levels_) {
+    for (const Level& level : std::span(levels_).first(depth)) {
       if (!level.object) {
-        p += "[" + std::to_string(level.index) + "]";
+        // (appended piece by piece: "[" + … + "]" trips GCC 12's false -Wrestrict here)
+        p += '[';
+        p += std::to_string(level.index);
+        p += ']';
       } else if (!level.key.empty()) {
         p += (p.empty() ? "" : ".") + level.key;
       }
@@ -65,7 +87,14 @@ class KeyTracker {
     return p;
   }
 
- private:
+  // The key whose value nests too deep: the path without the run of array
+  // indices it ends in ("events", not "events[0][0][0]…").
+  std::string nesting_key() const {
+    std::size_t depth = levels_.size();
+    while (depth > 0 && !levels_[depth - 1].object) --depth;
+    return path(depth);
+  }
+
   struct Level {
     bool object;
     std::set<std::string> keys = {};
@@ -79,9 +108,16 @@ class KeyTracker {
   std::vector<Level> levels_;
 };
 
+// What a json::exception says, without its "[json.exception.type_error.316] ".
+std::string json_error_detail(const json::exception& e) {
+  const std::string what = e.what();
+  return what.substr(what.find("] ") + 2);
+}
+
 // json::parse, refusing what it would take silently or abort on: a key twice
-// in one object, a number beyond a double. Those are ConfigErrors naming the
-// key (`prefix`: where the text sits); bad syntax stays a json::parse_error.
+// in one object, a number beyond a double, nesting beyond kMaxNesting. Those
+// are ConfigErrors naming the key (`prefix`: where the text sits); bad
+// syntax stays a json::parse_error.
 json parse_strict(const std::string& text, const std::string& prefix) {
   KeyTracker tracker(prefix);
   try {
@@ -89,10 +125,8 @@ json parse_strict(const std::string& text, const std::string& prefix) {
       return tracker(depth, event, parsed);
     });
   } catch (const json::out_of_range& e) {  // 406: "number overflow parsing '1e400'"
-    const std::string what = e.what();
     const std::string key = tracker.path();
-    throw ConfigError(key, "key '" + key + "' holds a number too large for a double (" +
-                               what.substr(what.find("] ") + 2) + ")");
+    throw ConfigError(key, "key '" + key + "' holds a number too large for a double (" + json_error_detail(e) + ")");
   }
 }
 
@@ -189,6 +223,13 @@ void apply_override(json& doc, const json& schema, const std::string& assignment
     value = parse_strict(text, key);
   } catch (const json::parse_error&) {
     value = text;  // a bare word is a string: --set controller=paper
+    // The parser takes only UTF-8, but a bare word is the shell's bytes; the
+    // summary, which is JSON, could not hold it (dump() throws) after the run.
+    try {
+      (void)value.dump();
+    } catch (const json::type_error& e) {
+      throw ConfigError(key, "--set: the value of key '" + key + "' is not valid UTF-8 (" + json_error_detail(e) + ")");
+    }
   }
   const json* s = &schema;
   json* d = &doc;
@@ -383,7 +424,7 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
     }
     previous_t = ev.t_s;
     if (e.contains("set") == e.contains("command")) {
-      throw ConfigError(at, "key '" + at + "' needs exactly one of 'set' (a resistance) or 'command'");
+      throw ConfigError(at, "key '" + at + "' needs exactly one of 'set' (a resistance or a sensor bias) or 'command'");
     }
     const std::string set = e.contains("set") ? e["set"].get<std::string>() : std::string();
     constexpr std::string_view kBias = "sensors.bias_mmhg[";

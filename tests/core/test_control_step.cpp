@@ -192,3 +192,43 @@ TEST(ControlStep, AppliedConductancesAreWhatTheCodesGive) {
 }
 
 }  // namespace
+
+namespace hmcl {
+namespace {
+
+// control::authority_limits (docs/control.md §8): each flag on both sides of
+// its threshold, and only for the loop's own valve in its own phase.
+TEST(AuthorityLimits, EachFlagNeedsItsSaturationItsPhaseAndOneMillilitre) {
+  namespace sb = telemetry::status_bits;
+  const double ml = 1e-6;
+  auto fbl = [&](bool ejecting, double wanted_rate, bool saturated, double e_v_m3) {
+    control::FblCommand<double> c;
+    c.ejecting = ejecting;
+    c.wanted_lv_gas_rate_kg_per_s = wanted_rate;
+    c.lv_valve_saturated = saturated;
+    c.volume_error_next_m3 = e_v_m3;
+    return c;
+  };
+  const double p1_ref = 101325.0 + 21331.0, g1_max = 3e-8;
+  auto limits = [&](const control::FblCommand<double>& c, double wanted_g1 = 0.0, double p1 = 101325.0 + 21331.0) {
+    return control::authority_limits(c, wanted_g1, g1_max, p1, p1_ref);
+  };
+  // Filling: V_LV below V_ref by more than 1 ml with the vent saturated.
+  EXPECT_EQ(limits(fbl(false, -1e-3, true, 1.01 * ml)), sb::kFillLimited);
+  EXPECT_EQ(limits(fbl(false, -1e-3, true, 0.99 * ml)), 0u) << "inside the 1 ml budget";
+  EXPECT_EQ(limits(fbl(false, -1e-3, false, 5 * ml)), 0u) << "vent not saturated";
+  EXPECT_EQ(limits(fbl(false, -1e-3, true, -5 * ml)), 0u) << "ahead of V_ref, not behind";
+  EXPECT_EQ(limits(fbl(false, +1e-3, true, 5 * ml)), 0u) << "the inlet, not the vent";
+  // Ejecting: V_LV above V_ref by more than 1 ml with the inlet saturated.
+  EXPECT_EQ(limits(fbl(true, +1e-3, true, -1.01 * ml)), sb::kEjectLimited);
+  EXPECT_EQ(limits(fbl(true, +1e-3, true, -0.99 * ml)), 0u);
+  EXPECT_EQ(limits(fbl(true, -1e-3, true, -5 * ml)), 0u) << "the vent, not the inlet";
+  // Supply: g1 at its limit and P1 more than 2 mmHg short.
+  const auto none = fbl(false, 0.0, false, 0.0);
+  EXPECT_EQ(limits(none, g1_max, p1_ref - 267.0), sb::kSupplyLimited);
+  EXPECT_EQ(limits(none, g1_max, p1_ref - 266.0), 0u) << "within 2 mmHg";
+  EXPECT_EQ(limits(none, 0.99 * g1_max, p1_ref - 1000.0), 0u) << "g1 not at its limit";
+}
+
+}  // namespace
+}  // namespace hmcl

@@ -51,7 +51,7 @@ TEST(EkfParameters, ScaleColumnsOfTheJacobianMatchFiniteDifferences) {
     for (int i = kMitralConductanceScale; i < kFilterStateSize; ++i) {
       Filter::FilterState z = Filter::FilterState::Zero();
       z.head<7>() = x;
-      z.tail<3>().setOnes();
+      z.tail<3>() << 1.3, 0.7, 1.1;  // away from 1: a column that divides or multiplies by c is caught
       Filter::FilterCovariance p = Filter::FilterCovariance::Zero();
       p(i, i) = 1.0;
       Filter ekf;
@@ -60,14 +60,14 @@ TEST(EkfParameters, ScaleColumnsOfTheJacobianMatchFiniteDifferences) {
 
       auto euler = [&](double scale) {
         Filter::FilterState zs = z;
-        zs[i] = scale;
+        zs[i] = z[i] * scale;
         Filter e;
         e.reset_to(zs, Filter::FilterCovariance::Zero());
         e.predict(b, model::GasConductances<double>::Zero(), dt, silent);
         return e.state();
       };
       const double h = 1e-6;
-      const model::BenchState<double> derivative = (euler(1 + h) - euler(1 - h)) / (2 * h);
+      const model::BenchState<double> derivative = (euler(1 + h) - euler(1 - h)) / (2 * h * z[i]);
       for (int r = 0; r < 7; ++r) {
         EXPECT_NEAR(ekf.filter_covariance()(r, i), derivative[r], 1e-6 * derivative.cwiseAbs().maxCoeff() + 1e-18)
             << "row " << r << " scale " << i;
@@ -167,37 +167,67 @@ TEST(EkfParameters, TwoChannelsBeyondTheGateAreTheModelAndReleaseTheScales) {
   const auto b = test::test_bench();
   const auto tuning = parameter_tuning();
   GateCase c = settled_filter();
+  // The systemic scale correlated with V_AO, as the filter makes it.
+  Filter::FilterCovariance p = c.ekf.filter_covariance();
+  p(model::kAoLiquidVolume, kSystemicConductanceScale) = p(kSystemicConductanceScale, model::kAoLiquidVolume) =
+      0.5 * std::sqrt(p(model::kAoLiquidVolume, model::kAoLiquidVolume) * 1e-4);
+  c.ekf.reset_to(c.ekf.filter_state(), p);
   // What a clamp on the systemic tube does within a few periods: the AO
-  // tank's pressures both read high.
-  c.z[model::kAoGasPressure] += 10 * units::kPaPerMmHg;
-  c.z[model::kAoPressure] += 10 * units::kPaPerMmHg;
+  // tank's pressures both read high (14σ: beyond the gate, inside 3× it).
+  c.z[model::kAoGasPressure] += 7 * units::kPaPerMmHg;
+  c.z[model::kAoPressure] += 7 * units::kPaPerMmHg;
   std::array<estimation::FuseResult, 7> fused{};
   const auto verdict = c.ekf.fuse_sample(b, c.z, 0x7F, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
   EXPECT_TRUE(verdict.model_disagreement);
   EXPECT_EQ(verdict.outside_gate_mask, (1u << model::kAoGasPressure) | (1u << model::kAoPressure));
   for (int ch = 0; ch < 7; ++ch) EXPECT_TRUE(fused[ch].accepted) << ch;
-  // Released to the prior (0.09) before the fusion, which can only shrink
-  // it: a hundred times the settled 1e-4 at least.
+  // Released to the prior (0.09): the uncorrelated scales keep it, the
+  // systemic one moved in this very sample and its variance fell from 0.09.
   const double prior = tuning.path_conductance_prior_sigma * tuning.path_conductance_prior_sigma;
-  for (int i = kMitralConductanceScale; i < kFilterStateSize; ++i) {
-    EXPECT_GT(c.ekf.filter_covariance()(i, i), 1e-2) << i;
-    EXPECT_LE(c.ekf.filter_covariance()(i, i), prior) << i;
-  }
+  const auto& q = c.ekf.filter_covariance();
+  EXPECT_DOUBLE_EQ(q(kMitralConductanceScale, kMitralConductanceScale), prior);
+  EXPECT_DOUBLE_EQ(q(kAorticConductanceScale, kAorticConductanceScale), prior);
+  EXPECT_LT(q(kSystemicConductanceScale, kSystemicConductanceScale), prior);
+  EXPECT_GT(q(kSystemicConductanceScale, kSystemicConductanceScale), 1e-2);
+  EXPECT_GT(std::abs(c.ekf.filter_state()[kSystemicConductanceScale] - 1.0), 1e-3) << "the scale moved";
+  EXPECT_EQ(q, q.transpose());
+  const Eigen::VectorXd sd = q.diagonal().cwiseSqrt();
+  const Eigen::MatrixXd correlation = sd.cwiseInverse().asDiagonal() * q * sd.cwiseInverse().asDiagonal();
+  EXPECT_EQ(correlation.llt().info(), Eigen::Success) << "P is still positive definite";
   EXPECT_TRUE(c.ekf.healthy(b));
 }
 
-// A NaN reading is outside every gate; alone it is rejected, and even in a
-// model disagreement it is never fused.
-TEST(EkfParameters, ANonFiniteReadingIsNeverFused) {
+// In a disagreement the gate widens three times, and no further: a channel
+// 60σ off is still rejected while its neighbours are fused.
+TEST(EkfParameters, AReadingFarBeyondTheWidenedGateIsRejectedInADisagreement) {
+  const auto b = test::test_bench();
+  const auto tuning = parameter_tuning();
+  GateCase c = settled_filter();
+  c.z[model::kAoGasPressure] += 7 * units::kPaPerMmHg;
+  c.z[model::kAoPressure] += 7 * units::kPaPerMmHg;
+  c.z[model::kLaPressure] += 30 * units::kPaPerMmHg;
+  std::array<estimation::FuseResult, 7> fused{};
+  const auto verdict = c.ekf.fuse_sample(b, c.z, 0x7F, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
+  EXPECT_TRUE(verdict.model_disagreement);
+  EXPECT_TRUE(fused[model::kAoPressure].accepted);
+  EXPECT_FALSE(fused[model::kLaPressure].accepted);
+}
+
+// P1 lies on no liquid path, and a NaN says nothing about the model: with one
+// real outlier they make no disagreement, and every one of them is rejected.
+TEST(EkfParameters, P1AndNonFiniteReadingsDoNotMakeADisagreement) {
   const auto b = test::test_bench();
   const auto tuning = parameter_tuning();
   GateCase c = settled_filter();
   c.z[model::kLaPressure] = std::numeric_limits<double>::quiet_NaN();
-  c.z[model::kAoPressure] += 10 * units::kPaPerMmHg;
+  c.z[model::kBalancePressure] += 10 * units::kPaPerMmHg;
+  c.z[model::kAoPressure] += 7 * units::kPaPerMmHg;
   std::array<estimation::FuseResult, 7> fused{};
   const auto verdict = c.ekf.fuse_sample(b, c.z, 0x7F, c.sigma, tuning.innovation_gate_sigma, fused, tuning);
-  EXPECT_TRUE(verdict.model_disagreement);
-  EXPECT_FALSE(fused[model::kLaPressure].accepted);
+  EXPECT_FALSE(verdict.model_disagreement);
+  EXPECT_EQ(verdict.outside_gate_mask,
+            (1u << model::kLaPressure) | (1u << model::kBalancePressure) | (1u << model::kAoPressure));
+  for (int ch : {model::kLaPressure, model::kBalancePressure, model::kAoPressure}) EXPECT_FALSE(fused[ch].accepted) << ch;
   EXPECT_TRUE(c.ekf.healthy(b));
 }
 

@@ -331,6 +331,42 @@ TEST_F(Replay, UnreplayableLogExitsTwoAndWritesNothing) {
   }
 }
 
+// A ConfigChunk whose length byte says more than its 45 data bytes, or more
+// than is left of the configuration, is refused as the firmware refuses it
+// (rejected_bad_length), never copied: named by its byte offset as the
+// cause of the upload that then cannot be replayed (issue 12: lengths 46..60
+// read the frame's neighbour unnoticed, 255 past it).
+TEST_F(Replay, ConfigChunkLongerThanItsDataIsRefusedAndNamed) {
+  const auto list = frames();
+  const std::size_t sixth_chunk = nth(list, hmcl::telemetry::MessageType::config_chunk, 6);
+  const std::size_t last_chunk = nth(list, hmcl::telemetry::MessageType::config_chunk, 16);
+  const struct {
+    std::size_t frame;
+    std::uint8_t length;
+  } cases[] = {{sixth_chunk, 46}, {sixth_chunk, 60}, {sixth_chunk, 255}, {sixth_chunk, 0},
+               {last_chunk, hmcl::telemetry::kConfigChunkDataSize}};  // within a chunk, past the configuration's end
+  for (const auto& c : cases) {
+    auto damaged = list;
+    auto chunk = *damaged[c.frame].decoded.message.get_if<hmcl::telemetry::ConfigChunk>();
+    chunk.length = c.length;
+    std::array<std::uint8_t, hmcl::telemetry::kMaxFrameSize> wire{};
+    const auto encoded = hmcl::telemetry::encode(chunk, damaged[c.frame].decoded.message.sequence, wire);
+    damaged[c.frame].wire.assign(wire.begin(), wire.begin() + std::ptrdiff_t(encoded.size));
+    const std::string log = write_frames("long-chunk.log", damaged);
+    const std::string says = "frame at byte " + std::to_string(list[c.frame].offset) + ": ConfigChunk at offset " +
+                             std::to_string(chunk.offset) + " says it holds " + std::to_string(c.length) +
+                             " bytes of a 743-byte configuration; a chunk holds 1 to 45";
+    for (const std::string check : {"", " --check"}) {
+      const std::string csv = file("long-chunk.csv");
+      const Result cli = run("hmcl-replay", log + check + " --csv " + csv);
+      EXPECT_EQ(cli.exit_code, 2) << int(c.length) << check << ": " << cli.output;
+      EXPECT_TRUE(contains(cli.output, says)) << int(c.length) << check << ": " << cli.output;
+      EXPECT_TRUE(contains(cli.output, "after it the log cannot be replayed")) << int(c.length) << check;
+      EXPECT_EQ(outputs_left(csv), "") << int(c.length) << check;
+    }
+  }
+}
+
 TEST_F(Replay, DoubleCoreLogDiffersAndSaysWhy) {
   const Result cli = run("hmcl-replay", file("double.log") + " --check");
   EXPECT_EQ(cli.exit_code, 1) << cli.output;

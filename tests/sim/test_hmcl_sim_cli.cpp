@@ -287,6 +287,14 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
       dir.write("nested-twice.json", R"({"bench": {}, "bench": {"lv_tank_volume_l": 0.3}})");
   const std::string scenario = dir.write("scenario.json", "{}");
   fs::create_directory(dir.file("folder.json"));
+  // Nesting the schema does not descend into (issue 12: 10⁶ levels overflowed the stack).
+  const auto nested = [](std::size_t levels) { return std::string(levels, '[') + std::string(levels, ']'); };
+  const std::string deep_events = dir.write("deep-events.json", R"({"events": )" + nested(1000000) + "}");
+  const std::string deep_sweep =
+      dir.write("deep-sweep.json", R"({"sweep": {"heart_rates_bpm": )" + nested(1000000) + "}}");
+  const std::string deep_event_value = dir.write(
+      "deep-value.json", R"({"events": [{"t_s": 1, "set": "r_sys_dyn_s_cm5", "value": )" + nested(1000000) + "}]}");
+  const std::string deep_document = dir.write("deep-document.json", nested(1000000));
   const BadInput cases[] = {
       {"unknown key in file", unknown_key, "heart_rate_bmp"},
       {"wrong type in file", wrong_type, "heart_rate_bpm"},
@@ -387,6 +395,20 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
        "ekf.path_conductance_max' = 0.999"},
       {"conductance ceiling too high", "--scenario pv --set ekf.path_conductance_max=1000.001",
        "ekf.path_conductance_max' = 1000.001"},
+      {"events nested 10⁶ deep", deep_events, "key 'events' nests arrays or objects more than 64 levels deep"},
+      {"sweep nested 10⁶ deep", deep_sweep, "key 'sweep.heart_rates_bpm' nests arrays or objects more than 64"},
+      {"event value nested 10⁶ deep", deep_event_value, "key 'events[0].value' nests arrays or objects more than 64"},
+      {"a document nested 10⁶ deep", deep_document, "deep-document.json': the JSON nests arrays or objects"},
+      {"--set sweep nested 65 deep", "--scenario pv --set 'sweep.heart_rates_bpm=" + nested(65) + "'",
+       "key 'sweep.heart_rates_bpm' nests arrays or objects more than 64 levels deep"},
+      {"--set event value nested 65 deep",
+       R"(--scenario pv --set 'events=[{"t_s": 1, "set": "r_sys_dyn_s_cm5", "value": )" + nested(63) + "}]'",
+       "key 'events[0].value' nests arrays or objects more than 64 levels deep"},
+      // Bytes the shell passes that are not UTF-8: the summary (JSON) could not hold them after the run.
+      {"--set string not UTF-8", R"sh(--scenario pv --set "name=$(printf '\377')")sh",
+       "--set: the value of key 'name' is not valid UTF-8"},
+      {"--set string cut inside a UTF-8 sequence", R"sh(--scenario pv --set "description=ab$(printf '\303')")sh",
+       "--set: the value of key 'description' is not valid UTF-8"},
   };
   for (const auto& c : cases) {
     const std::string outputs = " --csv " + dir.file("out.csv") + " --summary " + dir.file("out.json") +
@@ -482,6 +504,95 @@ TEST(HmclSimCli, FaultedSweepRunIsNamed) {
                        "--set sweep.heart_rates_bpm=[45]");
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find("the sweep run at 45 bpm (overpressure)"), std::string::npos) << r.output;
+}
+
+// Where max_tank_mmhg = 140 stops the bench: the 60 bpm runs stay below it,
+// 120 bpm overshoots it after a beat (t ≈ 0.6 s), 250 bpm before any (t ≈ 0.1 s).
+const std::string kSweepOverpressure =
+    "--scenario hr --set summary_beats=2 --duration 4 --set safety.max_tank_mmhg=140";
+
+// A sweep rate the supervisor stopped is marked on its console line as a
+// faulted run is, and the summary's top-level fault_code holds it (issue 12:
+// normal figures, and fault_code 0 with exit code 5).
+TEST(HmclSimCli, FaultedSweepRateIsMarkedAndInTheTopLevelFaultCode) {
+  ScratchDir dir;
+  const Result r = run(kSweepOverpressure + " --set 'sweep.heart_rates_bpm=[60,120,250]' --summary " +
+                       dir.file("s.json"));
+  EXPECT_EQ(r.exit_code, 5) << r.output;
+  const auto s = read_json(dir.file("s.json"));
+  ASSERT_EQ(s["sweep"].size(), 3u);
+  EXPECT_EQ(s["sweep"][0]["fault_code"], 0);
+  EXPECT_EQ(s["sweep"][1]["fault_code"], 1);  // overpressure
+  EXPECT_EQ(s["sweep"][2]["fault_code"], 1);
+  EXPECT_EQ(s["fault_code"], 1) << "the top-level fault_code is every run's";
+  EXPECT_TRUE(s["first_fault_s"].is_null()) << "the main run's own: it did not fault";
+
+  EXPECT_FALSE(r.output.rfind("FAULT", 0) == 0 || r.output.find("\nFAULT") != std::string::npos)
+      << "the main run did not fault: " << r.output;
+  EXPECT_EQ(line_from(r.output, "sweep    60 bpm: ").find("FAULT"), std::string::npos) << r.output;
+  const std::string after_a_beat = line_from(r.output, "sweep   120 bpm: FAULT at t = 0.");
+  EXPECT_NE(after_a_beat.find(" s: overpressure — SV "), std::string::npos) << r.output;
+  const std::string before_any = line_from(r.output, "sweep   250 bpm: FAULT at t = 0.");
+  EXPECT_NE(before_any.find(" s: overpressure — no complete beat"), std::string::npos) << r.output;
+}
+
+// A sweep run that fails after the main run is named by its rate, and the
+// main run's CSV and log, whole as they are, stay .partial: the run as asked
+// for failed (issue 12: they were committed, and the message named no run).
+TEST(HmclSimCli, FailedSweepRunIsNamedAndLeavesNoOutputClaimingSuccess) {
+  ScratchDir dir;
+  // By t = 3 s the 250 bpm run has latched overpressure: it refuses the start that the 60 bpm runs take.
+  const Result r = run(kSweepOverpressure + R"( --set 'sweep.heart_rates_bpm=[60,250]')" +
+                       R"( --set 'events=[{"t_s": 3, "command": "start"}]' --csv )" + dir.file("out.csv") +
+                       " --log " + dir.file("out.log") + " --summary " + dir.file("out.json"));
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("run failed in the sweep run at 250 bpm: events[0] (t = 3 s): the controller refused the "
+                          "command: rejected_while_faulted"),
+            std::string::npos)
+      << r.output;
+  for (const char* output : {"out.csv", "out.log"}) {
+    const std::string path = dir.file(output);
+    EXPECT_FALSE(fs::exists(path)) << output;
+    EXPECT_FALSE(fs::exists(path + ".tmp")) << output;
+    EXPECT_TRUE(fs::exists(path + ".partial")) << output;
+    EXPECT_NE(r.output.find("kept in " + path + ".partial"), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(hmcl::test::read_csv(dir.file("out.csv.partial")).size(), 4001u) << "the main run's rows, all of them";
+  for (const char* name : {"out.json", "out.json.tmp", "out.json.partial"}) EXPECT_FALSE(fs::exists(dir.file(name)));
+}
+
+// A transducer that fails mid-run (P_AO,g 10 mmHg off from t = 6 s) latches
+// sensor_implausible: the summary and the console name its channel and count
+// each channel's rejected samples (issue 12: the channel was named nowhere).
+TEST(HmclSimCli, ImplausibleSensorIsNamedWithEachChannelsRejections) {
+  const std::string args = "--scenario pv --duration 8 --set summary_beats=2";
+  ScratchDir dir;
+  const Result r = run(args + R"( --set 'events=[{"t_s": 6, "set": "sensors.bias_mmhg[3]", "value": 10}]')" +
+                       " --summary " + dir.file("s.json"));
+  EXPECT_EQ(r.exit_code, 5) << r.output;
+  const auto s = read_json(dir.file("s.json"));
+  EXPECT_EQ(s["fault_code"], 8);  // sensor_implausible
+  EXPECT_EQ(s["implausible_channels"], nlohmann::json::array({"p_ao_gas"}));
+  const auto& rejected = s["rejected_samples_per_channel"];
+  ASSERT_EQ(rejected.size(), 7u) << rejected;
+  EXPECT_GT(rejected[3].get<int>(), 50) << "more than safety.max_rejected_steps in a row: " << rejected;
+  for (int ch : {0, 1, 2, 4, 5, 6}) EXPECT_LT(rejected[ch].get<int>(), rejected[3].get<int>()) << rejected;
+  EXPECT_NE(r.output.find("s: sensor_implausible on p_ao_gas — the valves went to the safe state"), std::string::npos)
+      << r.output;
+  EXPECT_NE(line_from(r.output, "samples the innovation gate rejected: ").find("p_ao_gas " + rejected[3].dump()),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("the run at 60 bpm (sensor_implausible on p_ao_gas)"), std::string::npos) << r.output;
+
+  // Without a fault: the counts, and no channel; the open loop has no supervisor to count.
+  const auto [good, good_summary] = run_with_summary(args + " --quiet");
+  ASSERT_EQ(good.exit_code, 0) << good.output;
+  EXPECT_EQ(good_summary["rejected_samples_per_channel"].size(), 7u);
+  EXPECT_EQ(good_summary["implausible_channels"], nlohmann::json::array());
+  const auto [open, open_summary] = run_with_summary("--scenario pv" + kFast);
+  ASSERT_EQ(open.exit_code, 0) << open.output;
+  EXPECT_TRUE(open_summary["rejected_samples_per_channel"].is_null());
+  EXPECT_EQ(open_summary["implausible_channels"], nlohmann::json::array());
 }
 
 // A stop event ends the beats on purpose: the run is good, and the console

@@ -201,6 +201,8 @@ TEST(ResistanceStepBeyondAuthority, TracksOnceTheNamedSettingsAreRaised) {
     const MismatchRun& after = run_of(overrides);
     EXPECT_EQ(after.summary.fault_code, 0u) << c.step;
     EXPECT_GT(before.summary.v_lv_tracking_rmse_ml, 2.0) << c.step;
+    ASSERT_TRUE(before.summary.authority_limit()) << c.step << ": the summary names the limit";
+    EXPECT_FALSE(after.summary.authority_limit()) << c.step;
     EXPECT_LE(after.summary.v_lv_tracking_rmse_ml, 1.0) << c.step;
     EXPECT_LE(fraction_with(after, sb::kFillLimited | sb::kEjectLimited, 15.0),
               0.5 * fraction_with(before, sb::kFillLimited | sb::kEjectLimited, 15.0))
@@ -304,8 +306,8 @@ TEST(AuthorityLimit, AStepIsFlaggedAsAModelDisagreementForAMomentOnly) {
     if (static_cast<unsigned>(r.status[i]) & sb::kModelDisagreement) (r.t[i] < 6.0 ? before : after) += 1;
   }
   EXPECT_EQ(before, 0);
-  EXPECT_GT(after, 0);
-  EXPECT_LT(after, 500) << "periods flagged after the step";
+  EXPECT_GE(after, 1);
+  EXPECT_LT(after, 50) << "periods flagged after the step: fewer than the supervisor's persistence limit";
 }
 
 }  // namespace

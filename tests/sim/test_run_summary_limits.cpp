@@ -44,7 +44,8 @@ Accumulator::Sample sample(int beat, unsigned status, double r_ao = NAN, double 
           .r_sys_estimate_pa_s_per_m3 = r_sys,
           .r_mitral_estimate_pa_s_per_m3 = r_mitral,
           .model_disagreement = model_disagreement,
-          .t_s = 0};
+          .t_s = 0,
+          .supervisor = std::nullopt};
 }
 
 Accumulator accumulator() {

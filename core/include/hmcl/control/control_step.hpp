@@ -191,6 +191,8 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.usable_mask = r.usable_mask;
   watch.enabled_mask = c.sensors.enabled_mask;
   watch.rejected_mask = r.rejected_mask;
+  watch.model_disagreement = r.model_disagreement;
+  watch.parameters_at_bound = s.ekf.parameters_at_bound();
   watch.estimator_healthy = s.ekf.healthy(c.bench);
   watch.lv_volume_estimate_m3 = x[kLvLiquidVolume];
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
@@ -303,6 +305,8 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, teleme
       s.supervisor.latched = 0;  // a condition still present latches again at the next step
       s.supervisor.missing_run = {};
       s.supervisor.rejected_run = {};
+      s.supervisor.disagreement_run = 0;
+      s.supervisor.parameter_bound_run = 0;
       return {CommandResult::ok, 0.0f};
     case CommandCode::ping:
       return {CommandResult::ok, value};

@@ -20,7 +20,9 @@
 // Unsaturated, with the chosen valve open, the errors z = (e_V[k+1], e_P[k])
 // obey z[k+1] = A_e·z[k], A_e = [[a_V, −a_P·Δt/R], [0, a_P]] (R the open
 // valve's resistance), eigenvalues a_V and a_P inside the unit circle.
-// There is no integrator anywhere, so saturation cannot wind anything up.
+// There is no integrator in the cascade, so saturation cannot wind anything
+// up; the path resistances it inverts with are the estimator's (the slow
+// memory of the loop, docs/control.md §3).
 #pragma once
 
 #include "hmcl/control/balance_tank_regulator.hpp"

@@ -45,7 +45,8 @@ struct EkfTuning {
   // Innovations beyond this many σ are rejected (and counted).
   T innovation_gate_sigma{};
   // Path conductance scales c (configured R / actual R): σ at start, random
-  // walk per √s, and the bounds the estimate is held in. All zero: c stays 1.
+  // walk per √s, and the bounds the estimate is held in. With σ and walk zero
+  // c stays 1; a max not above the min (both zero) leaves c unbounded.
   T path_conductance_prior_sigma{};
   T path_conductance_walk_per_sqrt_s{};
   T path_conductance_min{};
@@ -63,8 +64,12 @@ inline constexpr int kFirstParameter = kMitralConductanceScale;
 // What a sample's innovations said as a whole.
 struct SampleVerdict {
   std::uint8_t outside_gate_mask = 0;  // channels beyond the gate at the prior
-  bool model_disagreement = false;     // two or more at once: the model, not a sensor
+  bool model_disagreement = false;     // two or more finite tank innovations beyond it: the model, not a sensor
 };
+
+// In a model disagreement the gate widens by this factor instead of
+// rejecting: a reading this far off is still a sensor's fault.
+inline constexpr int kDisagreementGateFactor = 3;
 
 struct FuseResult {
   bool accepted = false;
@@ -162,9 +167,9 @@ class Ekf {
     const BenchFlows<T> flows = bench_flows(b, p, g, theta);
     Jacobian jac;
     jac.bench = sparse_state_jacobian(b, x, g, theta);
-    jac.mitral_per_scale = flows.mitral_m3_per_s / x_[kMitralConductanceScale];
-    jac.aortic_per_scale = flows.aortic_m3_per_s / x_[kAorticConductanceScale];
-    jac.systemic_per_scale = flows.systemic_m3_per_s / x_[kSystemicConductanceScale];
+    jac.mitral_per_scale = theta.mitral * mitral_forward_pa(p) / bench.mitral_resistance_pa_s_per_m3;
+    jac.aortic_per_scale = theta.aortic * aortic_forward_pa(p) / bench.aortic_resistance_pa_s_per_m3;
+    jac.systemic_per_scale = (p[kAoPressure] - p[kLaPressure]) / bench.systemic_resistance_pa_s_per_m3;
     x_.template head<kStateSize>() += dt_s * bench_state_rate(flows);
     propagate_covariance(jac, dt_s);
     add_process_noise(flows, dt_s, tuning);
@@ -223,11 +228,14 @@ class Ekf {
   //
   // Before fusing, every channel's innovation is judged at the prior. One
   // channel beyond the gate while the others agree with the model is a
-  // sensor to distrust: it is rejected (and the supervisor counts it). Two or
-  // more at once is the model disagreeing with the bench — a clamp turned,
-  // a valve that no longer matches its map: no sensor is rejected, the path
-  // conductance scales get back their prior variance so that they can move,
-  // and the sample is fused whole.
+  // sensor to distrust: it is rejected (and the supervisor counts it). Two
+  // or more at once is the model disagreeing with the bench — a clamp turned
+  // on a tube, a valve that lags its command: the path conductance scales
+  // get back their prior variance so that they can move, and the sample is
+  // fused with the gate widened kDisagreementGateFactor times. Only finite
+  // innovations of the tanks' six channels count (P1 lies on no liquid
+  // path). A bench change is learned within a few samples; the supervisor
+  // latches a disagreement that persists (docs/control.md §6).
   SampleVerdict fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
                             std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
                             T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results,
@@ -245,7 +253,7 @@ class Ekf {
       rows[bottom] = {gas, bottom, sens.gas_per_mass, sens.bottom_per_liquid_volume, p.bottom_pa};
     }
     SampleVerdict verdict;
-    int outside = 0;
+    int outside = 0;  // finite tank-channel innovations beyond the gate
     for (int ch = 0; ch < kPressureChannelCount; ++ch) {
       if (!((usable_mask >> ch) & 1u)) continue;
       const MeasurementRow& row = rows[ch];
@@ -256,12 +264,13 @@ class Ekf {
       const T innovation = measured_abs_pa[ch] - row.predicted_pa;
       if (!(innovation * innovation <= gate_sigma * gate_sigma * s)) {
         verdict.outside_gate_mask = static_cast<std::uint8_t>(verdict.outside_gate_mask | (1u << ch));
-        ++outside;
+        const bool finite = innovation - innovation == T(0);
+        if (ch != kBalancePressure && finite) ++outside;
       }
     }
     verdict.model_disagreement = outside >= 2;
     if (verdict.model_disagreement) release_parameters(tuning);
-    const T gate = verdict.model_disagreement ? T(-1) : gate_sigma;  // < 0: no gate
+    const T gate = verdict.model_disagreement ? T(kDisagreementGateFactor) * gate_sigma : gate_sigma;
     for (int ch = 0; ch < kPressureChannelCount; ++ch) {
       if (!((usable_mask >> ch) & 1u)) continue;
       MeasurementRow row = rows[ch];
@@ -278,10 +287,7 @@ class Ekf {
   void fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
                    std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
                    T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results) {
-    EkfTuning<T> none{};
-    none.path_conductance_min = T(0);
-    none.path_conductance_max = T(1e30);
-    (void)fuse_sample(bench, measured_abs_pa, usable_mask, sigma_pa, gate_sigma, results, none);
+    (void)fuse_sample(bench, measured_abs_pa, usable_mask, sigma_pa, gate_sigma, results, EkfTuning<T>{});
   }
 
   // P1's row has one non-zero; as (a, h_a) plus (a, 0) it takes the same
@@ -310,9 +316,7 @@ class Ekf {
       covariance_lost_ = true;
       return result;
     }
-    const bool gated = !(gate_sigma < T(0));
-    if (gated && !(innovation * innovation <= gate_sigma * gate_sigma * s)) return result;  // also rejects NaN
-    if (!(innovation - innovation == T(0))) return result;  // a NaN or infinite reading is never fused
+    if (!(innovation * innovation <= gate_sigma * gate_sigma * s)) return result;  // also rejects NaN and ±inf
     const FilterState k = u / s;
     x_ += k * innovation;
     // Joseph form: A = (I − K·H)·P, then P = A·(I − K·H)ᵀ + r·K·Kᵀ, i.e.
@@ -360,6 +364,9 @@ class Ekf {
   }
 
   bool initialized() const { return initialized_; }
+  // A conductance scale sat on one of its bounds after the last fusion: the
+  // bench asks for more than the model can explain, or its sensors lie.
+  bool parameters_at_bound() const { return at_bound_; }
   // The bench's seven states, and their covariance.
   State state() const { return x_.template head<model::kStateSize>(); }
   Covariance covariance() const { return P_.template topLeftCorner<model::kStateSize, model::kStateSize>(); }
@@ -476,25 +483,24 @@ class Ekf {
     }
   }
 
-  // A model disagreement: the scales may have moved; they get their prior
-  // variance back, uncorrelated with the rest (P stays positive definite:
-  // a block-diagonal of positive-definite blocks).
+  // A model disagreement: the scales may have moved; their variances are
+  // raised back to the prior. Only the diagonal grows (P + D with D ⪰ 0), so
+  // P stays positive definite and keeps the correlations through which this
+  // very sample moves the scales.
   void release_parameters(const EkfTuning<T>& tuning) {
     for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
       const T prior = parameter_prior_variance(i, tuning);
-      if (!(P_(i, i) < prior)) continue;
-      for (int j = 0; j < kFilterStateSize; ++j) {
-        P_(i, j) = T(0);
-        P_(j, i) = T(0);
-      }
-      P_(i, i) = prior;
+      if (P_(i, i) < prior) P_(i, i) = prior;
     }
   }
 
   void hold_parameters_in_bounds(const EkfTuning<T>& tuning) {
+    at_bound_ = false;
+    if (!(tuning.path_conductance_max > tuning.path_conductance_min)) return;  // unbounded
     for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
-      if (x_[i] < tuning.path_conductance_min) x_[i] = tuning.path_conductance_min;
-      if (x_[i] > tuning.path_conductance_max) x_[i] = tuning.path_conductance_max;
+      if (!(x_[i] > tuning.path_conductance_min)) x_[i] = tuning.path_conductance_min;
+      if (!(x_[i] < tuning.path_conductance_max)) x_[i] = tuning.path_conductance_max;
+      at_bound_ = at_bound_ || x_[i] == tuning.path_conductance_min || x_[i] == tuning.path_conductance_max;
     }
   }
 
@@ -539,6 +545,7 @@ class Ekf {
   FilterCovariance P_ = FilterCovariance::Zero();
   bool initialized_ = false;
   bool covariance_lost_ = false;
+  bool at_bound_ = false;
 };
 
 }  // namespace hmcl::estimation

@@ -16,7 +16,7 @@ namespace faults {
 inline constexpr std::uint16_t kOverpressure = 1u << 0;          // a tank above its limit
 inline constexpr std::uint16_t kSupplyOverpressure = 1u << 1;    // Tank 1 above its limit
 inline constexpr std::uint16_t kSensorMissing = 1u << 2;         // an enabled channel stopped converting / railed
-inline constexpr std::uint16_t kSensorImplausible = 1u << 3;     // a channel kept failing the innovation gate
+inline constexpr std::uint16_t kSensorImplausible = 1u << 3;     // a channel kept failing the innovation gate, or the model kept disagreeing
 inline constexpr std::uint16_t kEstimatorDiverged = 1u << 4;     // EKF state or covariance not physical
 inline constexpr std::uint16_t kVolumeOutOfRange = 1u << 5;      // V_LV estimate outside its window
 inline constexpr std::uint16_t kOverrun = 1u << 6;               // a step missed its deadline (firmware)
@@ -47,7 +47,14 @@ struct SupervisorState {
   std::array<std::uint16_t, model::kPressureChannelCount> missing_run{};
   std::array<std::uint16_t, model::kPressureChannelCount> rejected_run{};
   std::array<std::uint32_t, model::kPressureChannelCount> rejected_total{};
+  std::uint16_t disagreement_run = 0;  // consecutive samples in model disagreement
+  std::uint16_t parameter_bound_run = 0;  // consecutive samples with a path conductance scale on a bound
 };
+
+// A path resistance estimate held on its bound for this long (1 s at 1 kHz)
+// is not a bench the model can describe: two sensors that fail together, or
+// a clamp beyond the configured bounds. It latches as estimator_diverged.
+inline constexpr std::uint16_t kMaxStepsWithParameterAtBound = 1000;
 
 // What this step observed, for the supervisor to judge.
 template <typename T>
@@ -56,6 +63,11 @@ struct SupervisorInputs {
   std::uint8_t usable_mask = 0;    // channels with a measurement this step
   std::uint8_t enabled_mask = 0;   // channels fitted on the bench
   std::uint8_t rejected_mask = 0;  // channels whose innovation was gated out
+  // Two or more tanks disagreed with the model this sample (estimation/ekf.hpp).
+  // A bench change is learned within a few samples; a disagreement that
+  // persists is sensors failing together, and latches as implausible.
+  bool model_disagreement = false;
+  bool parameters_at_bound = false;  // a path conductance scale on a bound (estimation/ekf.hpp)
   bool estimator_healthy = true;
   T lv_volume_estimate_m3{};
 };
@@ -85,6 +97,13 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
       }
     }
   }
+  s.disagreement_run =
+      in.model_disagreement ? static_cast<std::uint16_t>(s.disagreement_run + (s.disagreement_run < 0xFFFF)) : 0;
+  if (s.disagreement_run > limits.max_rejected_steps) now |= faults::kSensorImplausible;
+  s.parameter_bound_run = in.parameters_at_bound
+                              ? static_cast<std::uint16_t>(s.parameter_bound_run + (s.parameter_bound_run < 0xFFFF))
+                              : 0;
+  if (s.parameter_bound_run > kMaxStepsWithParameterAtBound) now |= faults::kEstimatorDiverged;
   if (!in.estimator_healthy) now |= faults::kEstimatorDiverged;
   const T v = in.lv_volume_estimate_m3;
   if (!(v >= limits.min_lv_volume_m3 && v <= limits.max_lv_volume_m3)) now |= faults::kVolumeOutOfRange;

@@ -7,8 +7,11 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "hmcl/model/bench_state.hpp"
+#include "hmcl/safety/supervisor.hpp"
+#include "hmcl/sim/run_summary.hpp"
 #include "hmcl/sim/scenario.hpp"
 #include "hmcl/sim/sensor_model.hpp"
 #include "hmcl/telemetry/frames.hpp"
@@ -37,7 +40,22 @@ struct DriveStep {
   double r_ao_estimate_pa_s_per_m3 = kNotAvailable;
   double r_sys_estimate_pa_s_per_m3 = kNotAvailable;
   bool model_disagreement = false;
+  std::optional<SupervisorChannels> supervisor;  // none without a controller (open loop)
 };
+
+// The channels' counts of a core's supervisor after its step; a channel is
+// implausible by the rule safety::evaluate latches sensor_implausible on.
+inline SupervisorChannels supervisor_channels(const safety::SupervisorState& supervisor,
+                                              std::uint16_t max_rejected_steps) {
+  SupervisorChannels channels;
+  channels.rejected_samples = supervisor.rejected_total;
+  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+    if (supervisor.rejected_run[std::size_t(ch)] > max_rejected_steps) {
+      channels.implausible_mask = static_cast<std::uint8_t>(channels.implausible_mask | (1u << ch));
+    }
+  }
+  return channels;
+}
 
 class Drive {
  public:

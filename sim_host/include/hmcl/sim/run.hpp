@@ -10,9 +10,15 @@
 
 namespace hmcl::sim {
 
+class OutputFile;
+
 struct RunOutputs {
-  std::optional<std::string> csv_path;  // one row per control period
+  std::optional<std::string> csv_path;  // one row per control period, committed when the run completes
   bool quiet = true;
+  // Instead of csv_path: an open file for the rows, which the caller commits
+  // once all it has to do is done (hmcl-sim: the sweep runs after the main
+  // run), so that a later failure still leaves it as .partial.
+  OutputFile* csv = nullptr;
 };
 
 class RunError : public std::runtime_error {
@@ -22,7 +28,7 @@ class RunError : public std::runtime_error {
 
 // Runs the scenario's main run. Throws RunError (with the time and the
 // reason) if the plant cannot be integrated; rows recorded so far are kept in
-// "<csv>.partial".
+// "<csv>.partial" (the caller's file, too).
 RunSummary run_scenario(const Scenario& scenario, const RunOutputs& outputs);
 
 // The same run with another drive in the loop (e.g. the firmware application

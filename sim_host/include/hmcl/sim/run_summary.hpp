@@ -2,14 +2,29 @@
 // (after settling), as DESIGN §5 lists them.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "hmcl/model/bench_state.hpp"
+
 namespace hmcl::sim {
+
+// The pressure channels as the summary names them (model::PressureChannel
+// order, the CSV's columns without their unit).
+inline constexpr std::array<const char*, model::kPressureChannelCount> kPressureChannelNames = {
+    "p1", "p_lv_gas", "p_lv", "p_ao_gas", "p_ao", "p_la_gas", "p_la"};
+
+// What the safety supervisor holds per pressure channel at one step.
+struct SupervisorChannels {
+  std::array<std::uint32_t, model::kPressureChannelCount> rejected_samples{};  // by the innovation gate, so far
+  std::uint8_t implausible_mask = 0;  // bit i: channel i's run of rejections is beyond safety.max_rejected_steps
+};
 
 // A limit of the bench's authority (status bits fill_limited, eject_limited,
 // supply_limited) that held for a notable share of the summary window.
@@ -50,13 +65,21 @@ struct RunSummary {
   int beats = 0;
   unsigned fault_code = 0;  // supervisor faults latched during the run (closed loop)
   double first_fault_s = kNotMeasured;
+  // Samples of each channel the innovation gate rejected over the run; none
+  // without a supervisor (open loop).
+  std::optional<std::array<std::uint32_t, model::kPressureChannelCount>> rejected_samples_per_channel;
+  // The channels whose runs of rejections latched sensor_implausible (bit i: channel i).
+  std::uint8_t implausible_channel_mask = 0;
   double sim_time_s = 0, wall_time_s = 0, real_time_factor = 0;
   long plant_steps = 0, plant_rhs_evaluations = 0;
   std::vector<RunSummary> sweep;
 
   // The authority limit that held for the largest share of the window, if
-  // that share is at least 2 %; none when the window was not measured.
+  // that share is at least 10 %; none when the window was not measured.
   std::optional<AuthorityLimit> authority_limit() const;
+  // The names of the channels in implausible_channel_mask.
+  std::vector<const char*> implausible_channels() const;
+  // With a sweep, `fault_code` is that of every run: the main run's and the sweep's.
   nlohmann::json to_json() const;
 };
 
@@ -78,6 +101,7 @@ class SummaryAccumulator {
     double r_ao_estimate_pa_s_per_m3, r_sys_estimate_pa_s_per_m3, r_mitral_estimate_pa_s_per_m3;
     bool model_disagreement;
     double t_s;
+    std::optional<SupervisorChannels> supervisor;  // none in the open loop
   };
   void add(const Sample& s);
   // The rate and the bench's true resistances the next samples run at
@@ -124,7 +148,10 @@ class SummaryAccumulator {
   bool last_inlet_ = false, last_vent_ = false, have_last_ = false;
   double max_drift_ = 0;
   unsigned faults_ = 0;
+  unsigned last_fault_code_ = 0;
   double first_fault_s_ = std::numeric_limits<double>::quiet_NaN();
+  std::optional<std::array<std::uint32_t, model::kPressureChannelCount>> rejected_samples_;
+  std::uint8_t implausible_mask_ = 0;
   long model_disagreement_steps_ = 0;
 };
 
