@@ -355,27 +355,38 @@ TEST(Ekf, NormalisedEstimationErrorOverFiveMinutesOnTheDesignModel) {
 
 // Ten minutes in float: the covariance stays exactly symmetric and
 // positive definite, and the estimate stays useful.
+// The float filter as the firmware runs it, for ten minutes: the whole
+// 10-state covariance (with the path conductance scales learned as shipped:
+// prior σ 0.3, walk 0.02/√s, bounds [0.05, 20]) stays exactly symmetric and
+// positive definite, and V_LV within 2 ml.
 TEST(Ekf, FloatCovarianceStaysSymmetricPositiveDefiniteForTenMinutes) {
   test::DesignModelRun run(77, 75.0);
   const auto bench = run.bench().cast<float>();
-  const auto tuning = test::design_tuning<float>();
+  auto tuning = test::design_tuning<float>();
+  tuning.path_conductance_prior_sigma = 0.3f;
+  tuning.path_conductance_walk_per_sqrt_s = 0.02f;
+  tuning.path_conductance_min = 0.05f;
+  tuning.path_conductance_max = 20.0f;
+  tuning.innovation_gate_sigma = 6.0f;
   estimation::Ekf<float> ekf;
   ekf.initialize(bench, run.measure().cast<float>(), 0x7F, test::DesignModelRun::sigmas<float>(), tuning);
   double worst_volume_error = 0.0;
   int checks = 0;
+  std::array<estimation::FuseResult, 7> fused{};
   for (long k = 0; k < 600000; ++k) {
     const GasConductances<double> g = run.step();
     ekf.predict(bench, g.cast<float>().eval(), float(kDt), tuning);
-    const auto z = run.measure();
-    for (int ch = 0; ch < 7; ++ch) ekf.fuse(bench, ch, float(z[ch]), float(test::DesignModelRun::kSensorSigmaPa), 6.0f);
+    const auto z = run.measure().cast<float>().eval();
+    ekf.fuse_sample(bench, z, 0x7F, test::DesignModelRun::sigmas<float>(), tuning.innovation_gate_sigma, fused, tuning);
     if (k % 10000 == 9999) {
       ++checks;
-      const StateMatrix<float>& p = ekf.covariance();
+      const auto& p = ekf.filter_covariance();
       ASSERT_TRUE(p == p.transpose()) << "not symmetric at step " << k;
       // Positive definite: Cholesky of the correlation matrix succeeds.
-      const BenchState<double> d = p.cast<double>().diagonal().cwiseSqrt().cwiseInverse();
-      const StateMatrix<double> c = d.asDiagonal() * p.cast<double>() * d.asDiagonal();
-      Eigen::LLT<StateMatrix<double>> llt(c);
+      using Full = Eigen::Matrix<double, estimation::kFilterStateSize, estimation::kFilterStateSize>;
+      const Eigen::Matrix<double, estimation::kFilterStateSize, 1> d = p.cast<double>().diagonal().cwiseSqrt().cwiseInverse();
+      const Full c = d.asDiagonal() * p.cast<double>() * d.asDiagonal();
+      Eigen::LLT<Full> llt(c);
       ASSERT_EQ(llt.info(), Eigen::Success) << "not positive definite at step " << k;
       ASSERT_TRUE(ekf.healthy(bench)) << "step " << k;
       if (k > 10000) {

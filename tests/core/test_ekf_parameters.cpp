@@ -77,6 +77,54 @@ TEST(EkfParameters, ScaleColumnsOfTheJacobianMatchFiniteDifferences) {
   }
 }
 
+// The whole 10-state propagation against the dense textbook formula: P⁻ =
+// F·P·Fᵀ with F the finite-difference Jacobian of the filter's own Euler
+// step in all ten states, for a random positive-definite P (so every
+// parameter cross-covariance is exercised) and open gas valves.
+TEST(EkfParameters, PropagationIsTheDenseFPFtOfTheWholeFilterState) {
+  const auto b = test::test_bench();
+  const double dt = 1e-3;
+  test::Random rng(11);
+  model::GasConductances<double> g = model::GasConductances<double>::Zero();
+  g[model::kSupplyValve] = 1e-8;
+  g[model::kLvInletValve] = 1e-7;
+  for (const auto& x : {filling_state(b), ejecting_state(b)}) {
+    Filter::FilterState z;
+    z.head<7>() = x;
+    z.tail<3>() << 1.3, 0.7, 1.1;
+    // A random covariance, scaled to the states' sizes.
+    Eigen::Matrix<double, kFilterStateSize, kFilterStateSize> a;
+    for (int i = 0; i < kFilterStateSize; ++i) {
+      for (int j = 0; j < kFilterStateSize; ++j) a(i, j) = rng.normal();
+    }
+    const Filter::FilterState scale = 1e-3 * z.cwiseAbs();
+    const Filter::FilterCovariance p =
+        scale.asDiagonal() * (a * a.transpose() + Filter::FilterCovariance::Identity()) * scale.asDiagonal();
+    Filter ekf;
+    ekf.reset_to(z, p);
+    ekf.predict(b, g, dt, EkfTuning<double>{});
+    Filter::FilterCovariance f;
+    for (int j = 0; j < kFilterStateSize; ++j) {
+      auto step = [&](double sign) {
+        Filter::FilterState zs = z;
+        zs[j] += sign * 1e-6 * std::abs(z[j]);
+        Filter e;
+        e.reset_to(zs, Filter::FilterCovariance::Zero());
+        e.predict(b, g, dt, EkfTuning<double>{});
+        return e.filter_state();
+      };
+      f.col(j) = (step(+1) - step(-1)) / (2e-6 * std::abs(z[j]));
+    }
+    const Filter::FilterCovariance expected = f * p * f.transpose();
+    for (int i = 0; i < kFilterStateSize; ++i) {
+      for (int j = 0; j < kFilterStateSize; ++j) {
+        EXPECT_NEAR(ekf.filter_covariance()(i, j), expected(i, j), 1e-6 * std::sqrt(expected(i, i) * expected(j, j)))
+            << "P(" << i << ", " << j << ")";
+      }
+    }
+  }
+}
+
 // The liquid paths exchange volume only: whatever c does, the total liquid of
 // the prediction and its covariance row sum stay as they were.
 TEST(EkfParameters, ScalesMoveLiquidBetweenTanksOnly) {
