@@ -662,6 +662,11 @@ Scenario scenario_from_document(const json& document) {
   pm.r_sys_factor = r.number("plant.r_sys_factor", 0.05, 20.0);
   pm.r_mitral_factor = r.number("plant.r_mitral_factor", 0.05, 20.0);
   pm.valve_map_error_percent = r.number("plant.valve_map_error_percent", -50.0, 100.0);
+  if (pm.valve_map_error_percent != 0.0 && s.drive == DriveKind::open_loop) {
+    // The open loop sets conductances directly: no valve map to be off.
+    throw ConfigError("plant.valve_map_error_percent",
+                      "key 'plant.valve_map_error_percent' needs drive = closed_loop (the open loop drives no valve map)");
+  }
 
   auto& sn = s.sensors;
   sn.noise_mmhg = r.number("sensors.noise_mmhg", 0.0, 100.0);

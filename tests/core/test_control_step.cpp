@@ -232,3 +232,38 @@ TEST(AuthorityLimits, EachFlagNeedsItsSaturationItsPhaseAndOneMillilitre) {
 
 }  // namespace
 }  // namespace hmcl
+
+namespace hmcl {
+namespace {
+
+// The supervisor's two latches on the estimator's verdicts, each on both
+// sides of its limit: a model disagreement that persists (sensors failing
+// together) and a path conductance scale held on its bound.
+TEST(SupervisorVerdicts, PersistentDisagreementAndAScaleOnItsBoundLatch) {
+  safety::SafetyLimits<double> limits;
+  limits.max_tank_gauge_pa = 1e9;
+  limits.max_balance_gauge_pa = 1e9;
+  limits.min_lv_volume_m3 = 0.0;
+  limits.max_lv_volume_m3 = 1.0;
+  limits.max_missing_steps = 20;
+  limits.max_rejected_steps = 50;
+  safety::SupervisorInputs<double> in;
+  in.measured_gauge_pa.setZero();
+  in.usable_mask = in.enabled_mask = 0x7F;
+  in.lv_volume_estimate_m3 = 1e-4;
+
+  safety::SupervisorState s;
+  in.model_disagreement = true;
+  for (int k = 0; k < limits.max_rejected_steps; ++k) EXPECT_EQ(safety::evaluate(s, limits, in), 0u) << k;
+  EXPECT_EQ(safety::evaluate(s, limits, in), safety::faults::kSensorImplausible) << "one more than the limit";
+  in.model_disagreement = false;
+  EXPECT_EQ(safety::evaluate(s, limits, in), 0u) << "a sample that agrees ends the run";
+
+  safety::SupervisorState b;
+  in.parameters_at_bound = true;
+  for (int k = 0; k < safety::kMaxStepsWithParameterAtBound; ++k) EXPECT_EQ(safety::evaluate(b, limits, in), 0u);
+  EXPECT_EQ(safety::evaluate(b, limits, in), safety::faults::kEstimatorDiverged);
+}
+
+}  // namespace
+}  // namespace hmcl
