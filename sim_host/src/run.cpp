@@ -1,10 +1,16 @@
 #include "hmcl/sim/run.hpp"
 
+#include <array>
+#include <cassert>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <memory>
+#include <string>
+#include <string_view>
 
 #include "hmcl/model/volume_elastance.hpp"
 #include "hmcl/sim/bench_plant.hpp"
@@ -33,35 +39,105 @@ constexpr const char* kColumns[] = {
     "r_ao_estimate_dyn_s_cm5", "r_sys_estimate_dyn_s_cm5", "r_mitral_estimate_dyn_s_cm5",
     "model_disagreement"};
 
+}  // namespace
+
+namespace detail {
+
+// One CSV row built in place: cells formatted by std::to_chars, which gives
+// the text printf gives for the same conversion and precision ("%.6g" is
+// number(v, general, 6), "%.5f" is number(v, fixed, 5)), nan, -nan and inf
+// included. Cells are separated by commas; the row ends with end_row().
+class CsvRow {
+ public:
+  // The widest cell: a fixed-point -DBL_MAX with 6 decimals is 1 + 309 + 1 + 6 characters.
+  static constexpr std::size_t kMaxCell = 320;
+
+  void number(double value, std::chars_format format, int precision) {
+    separate();
+    end_ = std::to_chars(end_, end_ + kMaxCell, value, format, precision).ptr;
+  }
+  void integer(long long value) {
+    separate();
+    end_ = std::to_chars(end_, end_ + kMaxCell, value).ptr;
+  }
+  void end_row() { *end_++ = '\n'; }
+
+  std::size_t cells() const { return cells_; }
+  std::string_view text() const { return {buffer_.data(), std::size_t(end_ - buffer_.data())}; }
+
+ private:
+  void separate() {
+    if (cells_++ > 0) *end_++ = ',';
+  }
+
+  std::array<char, std::size(kColumns) * (kMaxCell + 1) + 1> buffer_;
+  char* end_ = buffer_.data();
+  std::size_t cells_ = 0;
+};
+
+// One cell as CsvRow writes it, for the tests.
+std::string format_csv_number(double value, std::chars_format format, int precision) {
+  CsvRow row;
+  row.number(value, format, precision);
+  return std::string(row.text());
+}
+
+}  // namespace detail
+
+namespace {
+
 void write_row(std::FILE* f, double t, const model::BenchParameters<double>& bench,
                const model::BenchParameters<double>& plant_bench, const model::BenchState<double>& x,
                const model::BenchPressures<double>& p, const model::BenchFlows<double>& flows,
                const model::HeartValveOpening<double>& theta, const DriveStep& d) {
+  using units::pa_s_m3_to_dyn_s_cm5;
+  constexpr auto fixed = std::chars_format::fixed;
+  constexpr auto general = std::chars_format::general;
   const double atm = bench.atmospheric_pressure_pa;
-  auto g = [&](int ch) { return pa_to_mmhg(p[ch] - atm); };
-  auto est = [&](int ch) { return pa_to_mmhg(d.estimated_pressures_pa[ch] - atm); };
   const auto split = model::lv_pressure_split(bench, p[model::kLvGasPressure], x[model::kLvLiquidVolume]);
   const double c_g = model::collective_capacitance(bench, p[model::kLvGasPressure], p[model::kLvPressure]);
-  std::fprintf(f,
-               "%.6f,%.6g,%.6f,%.6g,%.6f,%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5g,%.5g,%.5g,%.5g,%.5g,"
-               "%.5f,%.5f,%.6g,%.6g,%.5f,%.5f,%.5f,%.3g,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%u,%u",
-               t, m3_to_ml(d.v_ref_m3), m3_to_ml(x[model::kLvLiquidVolume]), m3_to_ml(d.v_lv_estimate_m3),
-               m3_to_ml(x[model::kAoLiquidVolume]), m3_to_ml(x[model::kLaLiquidVolume]),
-               g(model::kBalancePressure), g(model::kLvGasPressure), g(model::kLvPressure), g(model::kAoGasPressure),
-               g(model::kAoPressure), g(model::kLaGasPressure), g(model::kLaPressure), est(model::kBalancePressure),
-               est(model::kLvGasPressure), est(model::kLvPressure), est(model::kAoPressure), est(model::kLaPressure),
-               pa_to_mmhg(split.active_gauge_pa), pa_to_mmhg(split.passive_pa), c_g, 1.0 / c_g,
-               m3_to_ml(flows.mitral_m3_per_s), m3_to_ml(flows.aortic_m3_per_s), m3_to_ml(flows.systemic_m3_per_s),
-               theta.mitral, theta.aortic, d.conductances[0], d.conductances[1], d.conductances[2],
-               d.conductances[3], d.conductances[4], d.conductances[5], d.conductances[6], d.beat_index, d.status,
-               d.fault_code);
-  using units::pa_s_m3_to_dyn_s_cm5;
-  std::fprintf(f, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", pa_s_m3_to_dyn_s_cm5(plant_bench.aortic_resistance_pa_s_per_m3),
-               pa_s_m3_to_dyn_s_cm5(plant_bench.systemic_resistance_pa_s_per_m3),
-               pa_s_m3_to_dyn_s_cm5(plant_bench.mitral_resistance_pa_s_per_m3),
-               pa_s_m3_to_dyn_s_cm5(d.r_ao_estimate_pa_s_per_m3), pa_s_m3_to_dyn_s_cm5(d.r_sys_estimate_pa_s_per_m3),
-               pa_s_m3_to_dyn_s_cm5(d.r_mitral_estimate_pa_s_per_m3),
-               d.model_disagreement ? 1 : 0);
+
+  detail::CsvRow row;  // the cells in the order of kColumns
+  auto gauge = [&](int ch) { row.number(pa_to_mmhg(p[ch] - atm), fixed, 5); };
+  auto estimate = [&](int ch) { row.number(pa_to_mmhg(d.estimated_pressures_pa[ch] - atm), general, 5); };
+  row.number(t, fixed, 6);
+  row.number(m3_to_ml(d.v_ref_m3), general, 6);
+  row.number(m3_to_ml(x[model::kLvLiquidVolume]), fixed, 6);
+  row.number(m3_to_ml(d.v_lv_estimate_m3), general, 6);
+  row.number(m3_to_ml(x[model::kAoLiquidVolume]), fixed, 6);
+  row.number(m3_to_ml(x[model::kLaLiquidVolume]), fixed, 6);
+  for (int ch : {model::kBalancePressure, model::kLvGasPressure, model::kLvPressure, model::kAoGasPressure,
+                 model::kAoPressure, model::kLaGasPressure, model::kLaPressure}) {
+    gauge(ch);
+  }
+  for (int ch : {model::kBalancePressure, model::kLvGasPressure, model::kLvPressure, model::kAoPressure,
+                 model::kLaPressure}) {
+    estimate(ch);
+  }
+  row.number(pa_to_mmhg(split.active_gauge_pa), fixed, 5);
+  row.number(pa_to_mmhg(split.passive_pa), fixed, 5);
+  row.number(c_g, general, 6);
+  row.number(1.0 / c_g, general, 6);
+  row.number(m3_to_ml(flows.mitral_m3_per_s), fixed, 5);
+  row.number(m3_to_ml(flows.aortic_m3_per_s), fixed, 5);
+  row.number(m3_to_ml(flows.systemic_m3_per_s), fixed, 5);
+  row.number(theta.mitral, general, 3);
+  row.number(theta.aortic, general, 3);
+  for (int v = 0; v < model::kGasValveCount; ++v) row.number(d.conductances[v], general, 6);
+  row.integer(d.beat_index);
+  row.integer(d.status);
+  row.integer(d.fault_code);
+  row.number(pa_s_m3_to_dyn_s_cm5(plant_bench.aortic_resistance_pa_s_per_m3), general, 6);
+  row.number(pa_s_m3_to_dyn_s_cm5(plant_bench.systemic_resistance_pa_s_per_m3), general, 6);
+  row.number(pa_s_m3_to_dyn_s_cm5(plant_bench.mitral_resistance_pa_s_per_m3), general, 6);
+  row.number(pa_s_m3_to_dyn_s_cm5(d.r_ao_estimate_pa_s_per_m3), general, 6);
+  row.number(pa_s_m3_to_dyn_s_cm5(d.r_sys_estimate_pa_s_per_m3), general, 6);
+  row.number(pa_s_m3_to_dyn_s_cm5(d.r_mitral_estimate_pa_s_per_m3), general, 6);
+  row.integer(d.model_disagreement ? 1 : 0);
+  row.end_row();
+  assert(row.cells() == std::size(kColumns));
+  const std::string_view text = row.text();
+  std::fwrite(text.data(), 1, text.size(), f);
 }
 
 std::unique_ptr<Drive> make_drive(const Scenario& s, const SensorModel& sensors) {

@@ -1,6 +1,7 @@
 // One scenario run: plant + sensors + drive, recorded to CSV and summarised.
 #pragma once
 
+#include <charconv>
 #include <functional>
 #include <optional>
 #include <string>
@@ -38,5 +39,11 @@ RunSummary run_scenario(const Scenario& scenario, const RunOutputs& outputs, Dri
 
 // The CSV header: each column's name and unit.
 std::string csv_header();
+
+namespace detail {
+// One CSV cell as a row writes it: std::to_chars, to the byte what printf's
+// %.{precision}f / %.{precision}g gave (tests/sim/test_csv_row_format.cpp).
+std::string format_csv_number(double value, std::chars_format format, int precision);
+}  // namespace detail
 
 }  // namespace hmcl::sim
