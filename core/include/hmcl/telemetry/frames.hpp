@@ -200,7 +200,7 @@ struct Telemetry {
   std::uint16_t fault_code = kFaultCodeNone;
   std::uint32_t step_cycles_max = 0;  // worst control step since the previous Telemetry
   // The estimator's path resistances, as the controller uses them (0 while
-  // the application holds the valves in its safe state).
+  // the firmware is locked in its safe state for want of a valid configuration).
   float r_ao_estimate_dyn_s_cm5 = 0.0f;
   float r_sys_estimate_dyn_s_cm5 = 0.0f;
   float r_mitral_estimate_dyn_s_cm5 = 0.0f;
