@@ -282,6 +282,19 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
     }
     if (!rejected.empty()) std::printf("  samples the innovation gate rejected: %s\n", rejected.c_str());
   }
+  constexpr const char* kTanks[3] = {"LV", "AO", "LA"};
+  for (int tank = 0; tank < 3; ++tank) {
+    // The simulated bench itself, whatever the controller believed.
+    if (r.tank_dry_periods[tank] > 0) {
+      std::printf("  BENCH EVENT: the %s tank ran dry (true liquid under 1 ml) in %ld periods\n", kTanks[tank],
+                  r.tank_dry_periods[tank]);
+    }
+    if (r.tank_full_periods[tank] > 0) {
+      std::printf("  BENCH EVENT: the %s tank ran full (true gas space under 1 ml) in %ld periods\n", kTanks[tank],
+                  r.tank_full_periods[tank]);
+    }
+  }
+  if (std::isfinite(r.first_bench_event_s)) std::printf("  first bench event at t = %.3f s\n", r.first_bench_event_s);
   if (const auto limit = r.authority_limit()) {
     std::printf("  authority limit: %s %.0f %% of the summary beats — %s\n", limit->name, 100.0 * limit->fraction,
                 limit->hint);

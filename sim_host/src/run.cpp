@@ -37,7 +37,23 @@ constexpr const char* kColumns[] = {
     "g6_kg_per_pa_s", "g7_kg_per_pa_s", "beat", "status", "fault_code",
     "r_ao_dyn_s_cm5", "r_sys_dyn_s_cm5", "r_mitral_dyn_s_cm5",
     "r_ao_estimate_dyn_s_cm5", "r_sys_estimate_dyn_s_cm5", "r_mitral_estimate_dyn_s_cm5",
-    "model_disagreement"};
+    "model_disagreement", "bench_event"};
+
+// A tank's true liquid or gas space below this is a bench event (run_summary.hpp).
+constexpr double kTankMarginM3 = 1e-6;
+
+// Bits of the CSV's bench_event: 1, 2, 4 the LV, AO, LA tank ran dry; 8, 16,
+// 32 it ran full.
+unsigned bench_events(const model::BenchParameters<double>& bench, const model::BenchState<double>& x) {
+  const double volume[3] = {x[model::kLvLiquidVolume], x[model::kAoLiquidVolume], x[model::kLaLiquidVolume]};
+  const double total[3] = {bench.lv.total_volume_m3, bench.ao.total_volume_m3, bench.la.total_volume_m3};
+  unsigned bits = 0;
+  for (int t = 0; t < 3; ++t) {
+    if (volume[t] < kTankMarginM3) bits |= 1u << t;
+    if (total[t] - volume[t] < kTankMarginM3) bits |= 8u << t;
+  }
+  return bits;
+}
 
 }  // namespace
 
@@ -89,7 +105,7 @@ namespace {
 void write_row(std::FILE* f, double t, const model::BenchParameters<double>& bench,
                const model::BenchParameters<double>& plant_bench, const model::BenchState<double>& x,
                const model::BenchPressures<double>& p, const model::BenchFlows<double>& flows,
-               const model::HeartValveOpening<double>& theta, const DriveStep& d) {
+               const model::HeartValveOpening<double>& theta, const DriveStep& d, unsigned bench_event) {
   using units::pa_s_m3_to_dyn_s_cm5;
   constexpr auto fixed = std::chars_format::fixed;
   constexpr auto general = std::chars_format::general;
@@ -134,6 +150,7 @@ void write_row(std::FILE* f, double t, const model::BenchParameters<double>& ben
   row.number(pa_s_m3_to_dyn_s_cm5(d.r_sys_estimate_pa_s_per_m3), general, 6);
   row.number(pa_s_m3_to_dyn_s_cm5(d.r_mitral_estimate_pa_s_per_m3), general, 6);
   row.integer(d.model_disagreement ? 1 : 0);
+  row.integer(bench_event);
   row.end_row();
   assert(row.cells() == std::size(kColumns));
   const std::string_view text = row.text();
@@ -208,6 +225,8 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
          r_m = s.r_mitral_dyn_s_cm5 * s.plant_mismatch.r_mitral_factor;
   acc.set_conditions({hr_bpm, r_ao, r_sys, r_m});
   std::size_t next_event = 0;
+  std::array<long, 3> tank_dry{}, tank_full{};
+  double first_bench_event_s = kNotAvailable;
   const auto started = std::chrono::steady_clock::now();
   for (long k = 0; k < periods; ++k) {
     const double t = double(k) * dt;
@@ -241,7 +260,13 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
     if (d.drives_valve_codes) d.conductances = actuators.conductances(s.bench, p, d.dac_codes);
     const auto theta = plant.valve_opening();
     const auto flows = model::bench_flows(plant.bench(), p, plant.conductances(), theta);
-    if (csv.get()) write_row(csv.get(), t, s.bench, plant.bench(), x, p, flows, theta, d);
+    const unsigned bench_event = bench_events(plant.bench(), x);
+    for (int tank = 0; tank < 3; ++tank) {
+      tank_dry[tank] += (bench_event >> tank) & 1u;
+      tank_full[tank] += (bench_event >> (3 + tank)) & 1u;
+    }
+    if (bench_event != 0 && std::isnan(first_bench_event_s)) first_bench_event_s = t;
+    if (csv.get()) write_row(csv.get(), t, s.bench, plant.bench(), x, p, flows, theta, d, bench_event);
 
     const double head_m3 = ((sample.valid_mask & 0b110) == 0b110)
                                ? sensors.pa_per_count() *
@@ -280,6 +305,9 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   if (!own_csv.commit()) throw RunError("cannot write CSV '" + csv.path() + "' (disk full?)");
   RunSummary summary = acc.finish(double(periods) * dt, wall);
+  summary.tank_dry_periods = tank_dry;
+  summary.tank_full_periods = tank_full;
+  summary.first_bench_event_s = first_bench_event_s;
   const auto stats = plant.statistics();
   summary.plant_steps = stats.steps;
   summary.plant_rhs_evaluations = stats.rhs_evaluations;

@@ -84,7 +84,9 @@ nlohmann::json RunSummary::to_json() const {
       {"beats", beats}, {"fault_code", faults_of_every_run}, {"first_fault_s", number_or_null(first_fault_s)},
       {"rejected_samples_per_channel",
        rejected_samples_per_channel ? nlohmann::json(*rejected_samples_per_channel) : nlohmann::json()},
-      {"implausible_channels", implausible_channels()}, {"sim_time_s", sim_time_s}, {"wall_time_s", wall_time_s},
+      {"implausible_channels", implausible_channels()}, {"tank_dry_periods", tank_dry_periods},
+      {"tank_full_periods", tank_full_periods}, {"first_bench_event_s", number_or_null(first_bench_event_s)},
+      {"sim_time_s", sim_time_s}, {"wall_time_s", wall_time_s},
       {"real_time_factor", real_time_factor}, {"plant_steps", plant_steps},
       {"plant_rhs_evaluations", plant_rhs_evaluations}};
   for (const auto& kind : kAuthorityLimits) {

@@ -70,6 +70,12 @@ struct RunSummary {
   std::optional<std::array<std::uint32_t, model::kPressureChannelCount>> rejected_samples_per_channel;
   // The channels whose runs of rejections latched sensor_implausible (bit i: channel i).
   std::uint8_t implausible_channel_mask = 0;
+  // Bench events of the simulated plant (not of the controller's estimate):
+  // control periods in which a tank's true liquid was below 1 ml (ran dry:
+  // its outlet would draw gas) or its gas space below 1 ml (full: liquid into
+  // the gas line), per tank in the order LV, AO, LA; the first one's time.
+  std::array<long, 3> tank_dry_periods{}, tank_full_periods{};
+  double first_bench_event_s = kNotMeasured;
   double sim_time_s = 0, wall_time_s = 0, real_time_factor = 0;
   long plant_steps = 0, plant_rhs_evaluations = 0;
   std::vector<RunSummary> sweep;
