@@ -2,6 +2,7 @@
 // the text the printf conversion it replaced gave, to the byte.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -80,7 +81,10 @@ void expect_rectangular_csv(const std::string& args, const std::string& path, bo
   const hmcl::test::CsvRows rows = hmcl::test::read_csv(path);
   ASSERT_GT(rows.size(), 100u);
   const std::size_t width = rows.front().size();
-  EXPECT_EQ(width, 44u);
+  // The header is csv_header()'s: the one list of columns (kColumns in run.cpp).
+  const std::string header = hmcl::sim::csv_header();
+  EXPECT_EQ(width, std::size_t(std::count(header.begin(), header.end(), ',')) + 1);
+  EXPECT_GE(width, 45u) << "the columns of docs/formats.md, bench_event last";
   bool saw_nan = false;
   for (std::size_t i = 1; i < rows.size(); ++i) {
     ASSERT_EQ(rows[i].size(), width) << "row " << i;
