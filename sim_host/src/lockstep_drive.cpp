@@ -41,25 +41,13 @@ telemetry::ValveCommand expected_frame(const control::ValveOutputs<float>& out) 
 
 DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::ControlState<float>& mirror,
                           const control::ControlConfig<float>& mirror_config) {
-  const auto& r = mirror.report;
   DriveStep d;
   d.drives_valve_codes = true;
   d.dac_codes = frame.dac_codes;
   for (int i = 0; i < model::kGasValveCount; ++i) d.conductances[i] = double(frame.conductance[static_cast<std::size_t>(i)]);
   d.status = frame.status;
   d.fault_code = frame.fault_code;
-  const bool running = (frame.status & sb::kRunning) != 0;
-  d.v_ref_m3 = running ? double(r.v_ref_m3) : kNotAvailable;
-  d.v_lv_estimate_m3 = double(r.estimate[model::kLvLiquidVolume]);
-  for (int i = 0; i < model::kPressureChannelCount; ++i) d.estimated_pressures_pa[i] = double(r.estimated_pressures_pa[i]);
-  d.collective_capacitance_kg_per_pa = double(r.collective_capacitance_kg_per_pa);
-  d.beat_index = r.beat_index;
-  d.pressure_error_pa = double(r.fbl.pressure_error_pa);
-  d.r_mitral_estimate_pa_s_per_m3 = double(r.mitral_resistance_estimate);
-  d.r_ao_estimate_pa_s_per_m3 = double(r.aortic_resistance_estimate);
-  d.r_sys_estimate_pa_s_per_m3 = double(r.systemic_resistance_estimate);
-  d.model_disagreement = r.model_disagreement;
-  d.supervisor = supervisor_channels(mirror.supervisor, mirror_config.safety.max_rejected_steps);
+  describe_core_step(d, mirror, mirror_config);
   return d;
 }
 

@@ -426,6 +426,16 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
     if (e.contains("set") == e.contains("command")) {
       throw ConfigError(at, "key '" + at + "' needs exactly one of 'set' (a resistance or a sensor bias) or 'command'");
     }
+    // An event's value, which must be there and inside `range` (its text for the message).
+    auto required_value = [&](auto inside, const std::string& range) {
+      if (!e.contains("value")) throw ConfigError(at + ".value", "key '" + at + ".value' is missing");
+      const double value = e["value"].get<double>();
+      if (!inside(value)) {
+        throw ConfigError(at + ".value",
+                          "key '" + at + ".value' = " + format_number(value) + " is out of range " + range);
+      }
+      return value;
+    };
     const std::string set = e.contains("set") ? e["set"].get<std::string>() : std::string();
     constexpr std::string_view kBias = "sensors.bias_mmhg[";
     if (set.rfind(kBias, 0) == 0) {
@@ -437,12 +447,7 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
       }
       ev.kind = ScenarioEvent::Kind::set_sensor_bias;
       ev.sensor_channel = index[0] - '0';
-      if (!e.contains("value")) throw ConfigError(at + ".value", "key '" + at + ".value' is missing");
-      ev.value = e["value"].get<double>();
-      if (!(ev.value >= -100.0 && ev.value <= 100.0)) {
-        throw ConfigError(at + ".value", "key '" + at + ".value' = " + format_number(ev.value) +
-                                             " is out of range [-100, 100] mmHg");
-      }
+      ev.value = required_value([](double v) { return v >= -100.0 && v <= 100.0; }, "[-100, 100] mmHg");
     } else if (e.contains("set")) {
       ev.kind = ScenarioEvent::Kind::set_resistance;
       ev.resistance_key = set;
@@ -453,12 +458,7 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
                                            "' is not one of: r_ao_dyn_s_cm5, r_sys_dyn_s_cm5, r_mitral_dyn_s_cm5, "
                                            "sensors.bias_mmhg[0..6]");
       }
-      if (!e.contains("value")) throw ConfigError(at + ".value", "key '" + at + ".value' is missing");
-      ev.value = e["value"].get<double>();
-      if (!(ev.value > 0.0 && ev.value <= 1.0e6)) {
-        throw ConfigError(at + ".value", "key '" + at + ".value' = " + format_number(ev.value) +
-                                             " is out of range (0, 1e6]");
-      }
+      ev.value = required_value([](double v) { return v > 0.0 && v <= 1.0e6; }, "(0, 1e6]");
     } else {
       if (s.drive != DriveKind::closed_loop) {
         throw ConfigError(at + ".command", "key '" + at + ".command': commands need drive = closed_loop");
@@ -474,13 +474,8 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
       ev.kind = ScenarioEvent::Kind::command;
       ev.command_code = spec->code;
       if (spec->takes_value) {
-        if (!e.contains("value")) throw ConfigError(at + ".value", "key '" + at + ".value' is missing");
-        ev.value = e["value"].get<double>();
-        if (!(ev.value >= spec->lo && ev.value <= spec->hi)) {
-          throw ConfigError(at + ".value", "key '" + at + ".value' = " + format_number(ev.value) +
-                                               " is out of range [" + format_number(spec->lo) + ", " +
-                                               format_number(spec->hi) + "]");
-        }
+        ev.value = required_value([&](double v) { return v >= spec->lo && v <= spec->hi; },
+                                  "[" + format_number(spec->lo) + ", " + format_number(spec->hi) + "]");
       }
     }
     events.push_back(ev);

@@ -68,6 +68,16 @@ namespace hmcl::test {
 
 // A control configuration like the shipped pv scenario's (values from
 // sim_host/scenarios/defaults.json), built without the scenario loader.
+// The path conductance scales estimated as the shipped scenarios do
+// (sim_host/scenarios/defaults.json: prior σ 0.3, walk 0.02/√s, [0.05, 20]).
+template <typename T>
+void estimate_path_conductances_as_shipped(estimation::EkfTuning<T>& t) {
+  t.path_conductance_prior_sigma = T(0.3);
+  t.path_conductance_walk_per_sqrt_s = T(0.02);
+  t.path_conductance_min = T(0.05);
+  t.path_conductance_max = T(20);
+}
+
 template <typename T = double>
 control::ControlConfig<T> test_control_config() {
   using units::ml_to_m3;
@@ -92,10 +102,7 @@ control::ControlConfig<T> test_control_config() {
   c.ekf.prior_liquid_m3 = {T(ml_to_m3(118.6)), T(ml_to_m3(300.0)), T(ml_to_m3(500.0))};
   c.ekf.prior_liquid_sigma_m3 = T(ml_to_m3(20.0));
   c.ekf.innovation_gate_sigma = T(6);
-  c.ekf.path_conductance_prior_sigma = T(0.3);
-  c.ekf.path_conductance_walk_per_sqrt_s = T(0.02);
-  c.ekf.path_conductance_min = T(0.05);
-  c.ekf.path_conductance_max = T(20);
+  estimate_path_conductances_as_shipped(c.ekf);
   c.reference = {T(60), T(ml_to_m3(118.56)), T(ml_to_m3(50.04)), T(0.3), T(0.7)};
   c.p1_ref_gauge_pa = T(mmhg_to_pa(160.0));
   c.fbl = {T(0.9), T(0.5), T(0.9)};

@@ -248,10 +248,7 @@ TEST(Ekf, NormalisedEstimationErrorIsChiSquareOnTheDesignModel) {
 TEST(Ekf, NormalisedEstimationErrorIsChiSquareWithTheResistancesEstimated) {
   constexpr int kRuns = 50;
   auto tuning = test::design_tuning<double>();
-  tuning.path_conductance_prior_sigma = 0.3;
-  tuning.path_conductance_walk_per_sqrt_s = 0.02;
-  tuning.path_conductance_min = 0.05;
-  tuning.path_conductance_max = 20.0;
+  test::estimate_path_conductances_as_shipped(tuning);
   double sum = 0.0;
   for (int run = 0; run < kRuns; ++run) sum += final_nees<double>(1000u + unsigned(run), 20.0, tuning);
   const double anees = sum / kRuns;
@@ -363,10 +360,7 @@ TEST(Ekf, FloatCovarianceStaysSymmetricPositiveDefiniteForTenMinutes) {
   test::DesignModelRun run(77, 75.0);
   const auto bench = run.bench().cast<float>();
   auto tuning = test::design_tuning<float>();
-  tuning.path_conductance_prior_sigma = 0.3f;
-  tuning.path_conductance_walk_per_sqrt_s = 0.02f;
-  tuning.path_conductance_min = 0.05f;
-  tuning.path_conductance_max = 20.0f;
+  test::estimate_path_conductances_as_shipped(tuning);
   tuning.innovation_gate_sigma = 6.0f;
   estimation::Ekf<float> ekf;
   ekf.initialize(bench, run.measure().cast<float>(), 0x7F, test::DesignModelRun::sigmas<float>(), tuning);

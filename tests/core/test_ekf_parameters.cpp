@@ -24,10 +24,7 @@ using Filter = Ekf<double>;
 EkfTuning<double> parameter_tuning() {
   EkfTuning<double> t = test::design_tuning();
   t.innovation_gate_sigma = 6.0;
-  t.path_conductance_prior_sigma = 0.3;
-  t.path_conductance_walk_per_sqrt_s = 0.02;
-  t.path_conductance_min = 0.05;
-  t.path_conductance_max = 20.0;
+  test::estimate_path_conductances_as_shipped(t);
   return t;
 }
 
@@ -165,9 +162,10 @@ TEST(EkfParameters, LearnTheBenchsResistancesOnTheDesignModel) {
     ekf.fuse_sample(configured, run.measure(), 0x7F, test::DesignModelRun::sigmas<double>(),
                     tuning.innovation_gate_sigma, fused, tuning);
   }
-  EXPECT_NEAR(ekf.mitral_resistance(configured) / truth_bench.mitral_resistance_pa_s_per_m3, 1.0, 0.03);
-  EXPECT_NEAR(ekf.aortic_resistance(configured) / truth_bench.aortic_resistance_pa_s_per_m3, 1.0, 0.03);
-  EXPECT_NEAR(ekf.systemic_resistance(configured) / truth_bench.systemic_resistance_pa_s_per_m3, 1.0, 0.03);
+  const auto estimated = ekf.estimated_bench(configured);
+  EXPECT_NEAR(estimated.mitral_resistance_pa_s_per_m3 / truth_bench.mitral_resistance_pa_s_per_m3, 1.0, 0.03);
+  EXPECT_NEAR(estimated.aortic_resistance_pa_s_per_m3 / truth_bench.aortic_resistance_pa_s_per_m3, 1.0, 0.03);
+  EXPECT_NEAR(estimated.systemic_resistance_pa_s_per_m3 / truth_bench.systemic_resistance_pa_s_per_m3, 1.0, 0.03);
   EXPECT_NEAR(ekf.state()[model::kLvLiquidVolume], run.truth()[model::kLvLiquidVolume], units::ml_to_m3(0.5));
 }
 
@@ -322,7 +320,7 @@ TEST(EkfParameters, StartAtOneWithThePriorVarianceAndReportResistances) {
     EXPECT_EQ(ekf.filter_state()[i], 1.0);
     EXPECT_DOUBLE_EQ(ekf.filter_covariance()(i, i), 0.09);
   }
-  EXPECT_EQ(ekf.systemic_resistance(b), b.systemic_resistance_pa_s_per_m3);
+  EXPECT_EQ(ekf.estimated_bench(b).systemic_resistance_pa_s_per_m3, b.systemic_resistance_pa_s_per_m3);
   EXPECT_EQ(ekf.estimated_bench(b).aortic_resistance_pa_s_per_m3, b.aortic_resistance_pa_s_per_m3);
 }
 

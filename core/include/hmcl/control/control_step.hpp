@@ -303,10 +303,7 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, teleme
         s.ekf = {};
       }
       s.supervisor.latched = 0;  // a condition still present latches again at the next step
-      s.supervisor.missing_run = {};
-      s.supervisor.rejected_run = {};
-      s.supervisor.disagreement_run = 0;
-      s.supervisor.parameter_bound_run = 0;
+      safety::restart_runs(s.supervisor);
       return {CommandResult::ok, 0.0f};
     case CommandCode::ping:
       return {CommandResult::ok, value};

@@ -372,16 +372,6 @@ class Ekf {
   Covariance covariance() const { return P_.template topLeftCorner<model::kStateSize, model::kStateSize>(); }
   const FilterState& filter_state() const { return x_; }
   const FilterCovariance& filter_covariance() const { return P_; }
-  // Estimated path resistances, Pa·s/m³.
-  T mitral_resistance(const model::BenchParameters<T>& configured) const {
-    return configured.mitral_resistance_pa_s_per_m3 / x_[kMitralConductanceScale];
-  }
-  T aortic_resistance(const model::BenchParameters<T>& configured) const {
-    return configured.aortic_resistance_pa_s_per_m3 / x_[kAorticConductanceScale];
-  }
-  T systemic_resistance(const model::BenchParameters<T>& configured) const {
-    return configured.systemic_resistance_pa_s_per_m3 / x_[kSystemicConductanceScale];
-  }
 
   // Finite state, positive and finite variances (P still a covariance), and
   // volumes inside their tanks.

@@ -63,7 +63,7 @@ struct SupervisorInputs {
   std::uint8_t usable_mask = 0;    // channels with a measurement this step
   std::uint8_t enabled_mask = 0;   // channels fitted on the bench
   std::uint8_t rejected_mask = 0;  // channels whose innovation was gated out
-  // Two or more tanks disagreed with the model this sample (estimation/ekf.hpp).
+  // Two or more channels disagreed with the model this sample (estimation/ekf.hpp).
   // A bench change is learned within a few samples; a disagreement that
   // persists is sensors failing together, and latches as implausible.
   bool model_disagreement = false;
@@ -71,6 +71,20 @@ struct SupervisorInputs {
   bool estimator_healthy = true;
   T lv_volume_estimate_m3{};
 };
+
+// A run of consecutive steps with `condition`, saturating at its type's top.
+inline void count_run(std::uint16_t& run, bool condition) {
+  run = condition ? static_cast<std::uint16_t>(run + (run < 0xFFFF)) : 0;
+}
+
+// The runs restart (clear_faults): a condition still present latches again
+// once its run passes its limit anew. The totals are kept.
+inline void restart_runs(SupervisorState& s) {
+  s.missing_run = {};
+  s.rejected_run = {};
+  s.disagreement_run = 0;
+  s.parameter_bound_run = 0;
+}
 
 // Conditions present now (not latched).
 template <typename T>
@@ -81,8 +95,8 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
     const bool usable = (in.usable_mask >> ch) & 1u;
     const bool rejected = (in.rejected_mask >> ch) & 1u;
     if (!enabled) continue;
-    s.missing_run[ch] = usable ? 0 : static_cast<std::uint16_t>(s.missing_run[ch] + (s.missing_run[ch] < 0xFFFF));
-    s.rejected_run[ch] = rejected ? static_cast<std::uint16_t>(s.rejected_run[ch] + (s.rejected_run[ch] < 0xFFFF)) : 0;
+    count_run(s.missing_run[ch], !usable);
+    count_run(s.rejected_run[ch], rejected);
     if (rejected) ++s.rejected_total[ch];
     if (s.missing_run[ch] > limits.max_missing_steps) now |= faults::kSensorMissing;
     if (s.rejected_run[ch] > limits.max_rejected_steps) now |= faults::kSensorImplausible;
@@ -97,12 +111,9 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
       }
     }
   }
-  s.disagreement_run =
-      in.model_disagreement ? static_cast<std::uint16_t>(s.disagreement_run + (s.disagreement_run < 0xFFFF)) : 0;
+  count_run(s.disagreement_run, in.model_disagreement);
   if (s.disagreement_run > limits.max_rejected_steps) now |= faults::kSensorImplausible;
-  s.parameter_bound_run = in.parameters_at_bound
-                              ? static_cast<std::uint16_t>(s.parameter_bound_run + (s.parameter_bound_run < 0xFFFF))
-                              : 0;
+  count_run(s.parameter_bound_run, in.parameters_at_bound);
   if (s.parameter_bound_run > kMaxStepsWithParameterAtBound) now |= faults::kEstimatorDiverged;
   if (!in.estimator_healthy) now |= faults::kEstimatorDiverged;
   const T v = in.lv_volume_estimate_m3;

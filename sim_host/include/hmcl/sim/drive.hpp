@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 
+#include "hmcl/control/control_step.hpp"
 #include "hmcl/model/bench_state.hpp"
 #include "hmcl/safety/supervisor.hpp"
 #include "hmcl/sim/run_summary.hpp"
@@ -55,6 +56,25 @@ inline SupervisorChannels supervisor_channels(const safety::SupervisorState& sup
     }
   }
   return channels;
+}
+
+// What a core knew after its step, into a DriveStep whose valve outputs and
+// `status` are already set (the host core's own, or a target's mirrored).
+template <typename T>
+void describe_core_step(DriveStep& d, const control::ControlState<T>& state, const control::ControlConfig<T>& config) {
+  const auto& r = state.report;
+  const bool running = (d.status & telemetry::status_bits::kRunning) != 0;
+  d.v_ref_m3 = running ? double(r.v_ref_m3) : kNotAvailable;
+  d.v_lv_estimate_m3 = double(r.estimate[model::kLvLiquidVolume]);
+  for (int i = 0; i < model::kPressureChannelCount; ++i) d.estimated_pressures_pa[i] = double(r.estimated_pressures_pa[i]);
+  d.collective_capacitance_kg_per_pa = double(r.collective_capacitance_kg_per_pa);
+  d.beat_index = r.beat_index;
+  d.pressure_error_pa = double(r.fbl.pressure_error_pa);
+  d.r_mitral_estimate_pa_s_per_m3 = double(r.mitral_resistance_estimate);
+  d.r_ao_estimate_pa_s_per_m3 = double(r.aortic_resistance_estimate);
+  d.r_sys_estimate_pa_s_per_m3 = double(r.systemic_resistance_estimate);
+  d.model_disagreement = r.model_disagreement;
+  d.supervisor = supervisor_channels(state.supervisor, config.safety.max_rejected_steps);
 }
 
 class Drive {
