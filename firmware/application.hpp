@@ -259,7 +259,7 @@ class Application {
   struct StepOutcome {
     bool drive = false;  // the controller's codes went to the valves
     hal::ValveCodes dac_codes{};
-    std::array<float, telemetry::kValveCount> conductances{};
+    std::array<float, layout::kGasValveCount> conductances{};
     std::uint16_t status = 0;
     std::uint16_t fault_code = telemetry::kFaultCodeNone;
   };
@@ -278,7 +278,7 @@ class Application {
       hw_.valves.enter_safe_state();
     }
     outcome.dac_codes = outputs.dac_codes;
-    for (std::size_t v = 0; v < telemetry::kValveCount; ++v) {
+    for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
       outcome.conductances[v] = static_cast<float>(outputs.conductances[static_cast<int>(v)]);
     }
     outcome.status = outputs.status;
@@ -308,16 +308,16 @@ class Application {
   telemetry::Telemetry telemetry_message(const io::SensorSample& sample, std::uint16_t status) const {
     telemetry::Telemetry message{};
     message.time_s = static_cast<float>(counters_.iterations) * config_.control_period_s;
-    auto gauge_mmhg = [&](hal::PressureChannel channel) {
+    auto gauge_mmhg = [&](layout::PressureChannel channel) {
       const auto index = static_cast<int>(channel);
       const float pa = config_.calibration.gauge_pa(index, sample.counts[static_cast<std::size_t>(index)]);
       return units::pa_to_mmhg(pa);
     };
-    message.p1_mmhg = gauge_mmhg(hal::PressureChannel::p1);
-    message.p_lv_mmhg = gauge_mmhg(hal::PressureChannel::p_lv);
-    message.p_lv_gas_mmhg = gauge_mmhg(hal::PressureChannel::p_lv_gas);
-    message.p_ao_mmhg = gauge_mmhg(hal::PressureChannel::p_ao);
-    message.p_la_mmhg = gauge_mmhg(hal::PressureChannel::p_la);
+    message.p1_mmhg = gauge_mmhg(layout::kBalancePressure);
+    message.p_lv_mmhg = gauge_mmhg(layout::kLvPressure);
+    message.p_lv_gas_mmhg = gauge_mmhg(layout::kLvGasPressure);
+    message.p_ao_mmhg = gauge_mmhg(layout::kAoPressure);
+    message.p_la_mmhg = gauge_mmhg(layout::kLaPressure);
     message.status = status;
     message.step_cycles_max = cycles_max_since_telemetry_;
     if constexpr (FillsTelemetry<Ctl>) {

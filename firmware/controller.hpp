@@ -21,7 +21,7 @@ namespace hmcl::firmware {
 // and what the supervisor says.
 template <typename O>
 concept ValveOutputsLike = requires(const O& outputs, int valve) {
-  { outputs.dac_codes } -> std::convertible_to<std::array<std::uint16_t, telemetry::kValveCount>>;
+  { outputs.dac_codes } -> std::convertible_to<std::array<std::uint16_t, layout::kGasValveCount>>;
   { static_cast<float>(outputs.conductances[valve]) };
   { outputs.status } -> std::convertible_to<std::uint16_t>;
   { outputs.fault_code } -> std::convertible_to<std::uint16_t>;

@@ -24,8 +24,8 @@ struct SafeStateController {
     hal::ValveCodes safe_codes{};
   };
   struct Outputs {
-    std::array<std::uint16_t, hal::kValveCount> dac_codes{};
-    std::array<float, hal::kValveCount> conductances{};
+    std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};
+    std::array<float, layout::kGasValveCount> conductances{};
     std::uint16_t status = 0;
     std::uint16_t fault_code = telemetry::kFaultCodeNone;
   };

@@ -2,6 +2,7 @@
 add_library(hmcl_hal INTERFACE)
 add_library(hmcl::hal ALIAS hmcl_hal)
 target_include_directories(hmcl_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hmcl_hal INTERFACE hmcl::layout)
 target_compile_features(hmcl_hal INTERFACE cxx_std_20)
 
 # STM32F7 register definitions and drivers. Header-only; the register and

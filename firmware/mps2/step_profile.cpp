@@ -57,7 +57,7 @@ control::ControlState<float> g_copy{};
 board::InstructionCounter g_counter;
 
 Samples g_step, g_predict, g_fusions, g_pressures, g_model, g_rate_jacobian, g_rest;
-std::array<Samples, model::kPressureChannelCount> g_fuse;
+std::array<Samples, layout::kPressureChannelCount> g_fuse;
 
 }  // namespace
 
@@ -72,7 +72,7 @@ int main() {
   control::reset(g_state, g_config);
   io::SensorSample sample{};
   sample.counts = {2184, 177, 259, 1092, 1133, 68, 123};  // the pv bench at rest, as in target_tests.cpp
-  sample.valid_mask = io::kAllChannelsValid;
+  sample.valid_mask = layout::kAllChannelsMask;
   (void)control::step(g_state, g_config, sample);
   (void)control::apply_command(g_state, g_config, telemetry::CommandCode::start, 0.0f);
 
@@ -85,7 +85,7 @@ int main() {
     g_step.add(whole);
 
     model::BenchPressures<float> absolute;
-    for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+    for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
       absolute[ch] = g_config.sensors.gauge_pa(ch, sample.counts[static_cast<std::size_t>(ch)]) +
                      g_config.bench.atmospheric_pressure_pa;
     }
@@ -118,14 +118,14 @@ int main() {
     // The seven fusions as the step does them (one sample, linearised at the
     // prior), then each channel alone on a copy of the same prior.
     const auto prior = g_copy.ekf;
-    std::array<estimation::FuseResult, model::kPressureChannelCount> fused{};
+    std::array<estimation::FuseResult, layout::kPressureChannelCount> fused{};
     t0 = g_counter.now();
     (void)g_copy.ekf.fuse_sample(g_config.bench, absolute, g_copy.report.usable_mask, g_config.sensor_sigma_pa,
                                  g_config.ekf.innovation_gate_sigma, fused, g_config.ekf);
     t1 = g_counter.now();
     const std::uint32_t fusions = t1 - t0;
     asm volatile("" : : "r"(&fused) : "memory");
-    for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+    for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
       auto alone = prior;
       t0 = g_counter.now();
       const auto result = alone.fuse(g_config.bench, ch, absolute[ch],

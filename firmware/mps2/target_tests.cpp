@@ -178,7 +178,7 @@ void control_step_starts_and_drives_the_valves() {
   // The pv scenario's bench at rest (gauge mmHg, 300 mmHg = 4095 counts):
   // P1 160, LV gas 13, LV 19, AO gas 80, AO 83, LA gas 5, LA 9.
   sample.counts = {opaque(std::uint16_t{2184}), 177, 259, 1092, 1133, 68, 123};
-  sample.valid_mask = io::kAllChannelsValid;
+  sample.valid_mask = layout::kAllChannelsMask;
   const auto first = control::step(state, configuration, sample);
   HMCL_CHECK(state.ekf.initialized());
   HMCL_CHECK((first.status & telemetry::status_bits::kSafeState) != 0);
@@ -187,7 +187,7 @@ void control_step_starts_and_drives_the_valves() {
   HMCL_CHECK(reply.result == telemetry::CommandResult::ok);
   for (int k = 0; k < 50; ++k) {
     const auto out = control::step(state, configuration, sample);
-    for (int v = 0; v < model::kGasValveCount; ++v) {
+    for (int v = 0; v < layout::kGasValveCount; ++v) {
       HMCL_CHECK(out.dac_codes[static_cast<std::size_t>(v)] <= 4095);
       const float g = out.conductances[v];
       HMCL_CHECK(g == g && g >= 0.0f && g <= configuration.valves[static_cast<std::size_t>(v)].max_conductance_kg_per_pa_s);

@@ -124,7 +124,7 @@ struct BenchPlant::Impl {
           model::mynard_opening_rate(options.aortic, v[zeta_offset + kAortic], model::aortic_forward_pa(p));
     }
     if (integral_offset >= 0) {
-      for (int i = 0; i < model::kGasValveCount; ++i) dv[integral_offset + i] = flows.gas_kg_per_s[i];
+      for (int i = 0; i < layout::kGasValveCount; ++i) dv[integral_offset + i] = flows.gas_kg_per_s[i];
       dv[integral_offset + 7] = flows.mitral_m3_per_s;
       dv[integral_offset + 8] = flows.aortic_m3_per_s;
       dv[integral_offset + 9] = flows.systemic_m3_per_s;

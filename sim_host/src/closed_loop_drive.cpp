@@ -22,7 +22,7 @@ class ClosedLoopDrive final : public Drive {
     DriveStep d;
     d.drives_valve_codes = true;
     d.dac_codes = out.dac_codes;
-    for (int i = 0; i < model::kGasValveCount; ++i) d.conductances[i] = double(out.conductances[i]);
+    for (int i = 0; i < layout::kGasValveCount; ++i) d.conductances[i] = double(out.conductances[i]);
     d.status = out.status;
     d.fault_code = out.fault_code;
     describe_core_step(d, state_, config_);

@@ -33,7 +33,7 @@ std::string describe_blob_error(const config::DecodeError& error) {
 telemetry::ValveCommand expected_frame(const control::ValveOutputs<float>& out) {
   telemetry::ValveCommand frame{};
   frame.dac_codes = out.dac_codes;
-  for (int v = 0; v < model::kGasValveCount; ++v) frame.conductance[static_cast<std::size_t>(v)] = out.conductances[v];
+  for (int v = 0; v < layout::kGasValveCount; ++v) frame.conductance[static_cast<std::size_t>(v)] = out.conductances[v];
   frame.status = static_cast<std::uint16_t>(out.status | sb::kLockstep);
   frame.fault_code = out.fault_code;
   return frame;
@@ -44,7 +44,7 @@ DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::C
   DriveStep d;
   d.drives_valve_codes = true;
   d.dac_codes = frame.dac_codes;
-  for (int i = 0; i < model::kGasValveCount; ++i) d.conductances[i] = double(frame.conductance[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < layout::kGasValveCount; ++i) d.conductances[i] = double(frame.conductance[static_cast<std::size_t>(i)]);
   d.status = frame.status;
   d.fault_code = frame.fault_code;
   describe_core_step(d, mirror, mirror_config);
@@ -244,7 +244,7 @@ void LockstepDrive::compare_with_mirror(long k, const telemetry::ValveCommand& t
                                         const control::ValveOutputs<float>& mirror) {
   const telemetry::ValveCommand expected = expected_frame(mirror);
   std::ostringstream difference;
-  for (std::size_t v = 0; v < telemetry::kValveCount; ++v) {
+  for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
     if (target.dac_codes[v] != expected.dac_codes[v]) {
       difference << " g" << v + 1 << " code " << target.dac_codes[v] << " vs " << expected.dac_codes[v] << ";";
     }
@@ -324,7 +324,7 @@ class LoggedHostDrive final : public Drive {
     DriveStep d = inner_->step(k, sample);
     telemetry::ValveCommand frame{};
     frame.dac_codes = d.dac_codes;
-    for (int v = 0; v < model::kGasValveCount; ++v) frame.conductance[static_cast<std::size_t>(v)] = float(d.conductances[v]);
+    for (int v = 0; v < layout::kGasValveCount; ++v) frame.conductance[static_cast<std::size_t>(v)] = float(d.conductances[v]);
     frame.status = static_cast<std::uint16_t>(d.status);
     frame.fault_code = static_cast<std::uint16_t>(d.fault_code);
     log_.record(frame, sample_sequence);  // echoes the sample, as a lockstep target does

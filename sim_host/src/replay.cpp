@@ -246,7 +246,7 @@ class Replayer {
     const auto status = static_cast<std::uint16_t>(want.status | (from_target_ ? sb::kLockstep : 0u));
     bool matches = sequence == pending_->sequence && got.dac_codes == want.dac_codes && got.status == status &&
                    got.fault_code == want.fault_code;
-    for (std::size_t v = 0; v < telemetry::kValveCount; ++v) {
+    for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
       matches = matches && std::bit_cast<std::uint32_t>(got.conductance[v]) ==
                                std::bit_cast<std::uint32_t>(float(want.conductances[int(v)]));
     }
@@ -266,7 +266,7 @@ class Replayer {
     const auto& want = pending_->out;
     std::ostringstream differences;
     if (sequence != pending_->sequence) differences << " sequence " << sequence << ";";
-    for (std::size_t v = 0; v < telemetry::kValveCount; ++v) {
+    for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
       if (got.dac_codes[v] != want.dac_codes[v]) {
         differences << " g" << v + 1 << " code " << got.dac_codes[v] << " (replayed " << want.dac_codes[v] << ");";
       }

@@ -139,7 +139,7 @@ void write_row(std::FILE* f, double t, const model::BenchParameters<double>& ben
   row.number(m3_to_ml(flows.systemic_m3_per_s), fixed, 5);
   row.number(theta.mitral, general, 3);
   row.number(theta.aortic, general, 3);
-  for (int v = 0; v < model::kGasValveCount; ++v) row.number(d.conductances[v], general, 6);
+  for (int v = 0; v < layout::kGasValveCount; ++v) row.number(d.conductances[v], general, 6);
   row.integer(d.beat_index);
   row.integer(d.status);
   row.integer(d.fault_code);
@@ -173,10 +173,10 @@ class ActuatorModel {
 
   model::GasConductances<double> conductances(const model::BenchParameters<double>& bench,
                                               const model::BenchPressures<double>& p,
-                                              const std::array<std::uint16_t, model::kGasValveCount>& codes) const {
+                                              const std::array<std::uint16_t, layout::kGasValveCount>& codes) const {
     const auto drop = model::gas_valve_pressure_differences(bench, p);
     model::GasConductances<double> g;
-    for (int v = 0; v < model::kGasValveCount; ++v) {
+    for (int v = 0; v < layout::kGasValveCount; ++v) {
       g[v] = map_error_ * io::conductance_for_current(characteristic_, drives_[v],
                                                       io::current_for_code(drives_[v], codes[v]), drop[v]);
     }
@@ -185,7 +185,7 @@ class ActuatorModel {
 
  private:
   io::ValveCharacteristic<double> characteristic_;
-  std::array<io::ValveDrive<double>, model::kGasValveCount> drives_;
+  std::array<io::ValveDrive<double>, layout::kGasValveCount> drives_;
   double map_error_;  // the valves as built pass this times what the map says
 };
 

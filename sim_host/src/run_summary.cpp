@@ -53,7 +53,7 @@ std::optional<AuthorityLimit> RunSummary::authority_limit() const {
 
 std::vector<const char*> RunSummary::implausible_channels() const {
   std::vector<const char*> names;
-  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     if ((implausible_channel_mask >> ch) & 1u) names.push_back(kPressureChannelNames[std::size_t(ch)]);
   }
   return names;

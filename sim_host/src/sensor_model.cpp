@@ -18,7 +18,7 @@ SensorModel::SensorModel(const SensorSettings& settings, double atmospheric_pres
 
 AdcSample SensorModel::sample(const model::BenchPressures<double>& absolute_pa) {
   AdcSample out;
-  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     // Draw noise for every channel, enabled or not, so that disabling one
     // does not change the noise the others see for the same seed.
     const double noise_pa = units::mmhg_to_pa(settings_.noise_mmhg) * unit_normal_(rng_);

@@ -122,7 +122,7 @@ io::SensorSample sample_of(const control::ControlConfig<T>& c, const model::Benc
   const auto b = c.bench.template cast<double>();
   const auto p = model::bench_pressures(b, x);
   io::SensorSample s;
-  s.valid_mask = io::kAllChannelsValid;
+  s.valid_mask = layout::kAllChannelsMask;
   for (int ch = 0; ch < 7; ++ch) s.counts[ch] = c.sensors.counts(ch, T(p[ch] - b.atmospheric_pressure_pa));
   return s;
 }

@@ -62,7 +62,7 @@ TEST(ControlStep, AMissingSensorLatchesAFaultAndTheSafeState) {
   b.step();
   control::apply_command(b.state, b.config, CommandCode::start, 0.0f);
   auto sample = test::sample_of(b.config, b.x);
-  sample.valid_mask = io::kAllChannelsValid & ~(1u << model::kLvGasPressure);
+  sample.valid_mask = layout::kAllChannelsMask & ~(1u << model::kLvGasPressure);
   control::ValveOutputs<float> out;
   for (int k = 0; k < b.config.safety.max_missing_steps; ++k) {
     out = b.step_with(sample);

@@ -109,7 +109,7 @@ TEST(Ekf, MeasurementRowsMatchFiniteDifferences) {
   const auto b = test::test_bench();
   const BenchState<double> x = test::state_from(b, 160, 60, 90, 90, 300, 20, 500);
   const auto p = model::bench_pressures(b, x);
-  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     const auto row = estimation::Ekf<double>::measurement_row(b, x, ch);
     EXPECT_NEAR(row.predicted_pa, p[ch], 1e-9 * p[ch]);
     for (int col = 0; col < model::kStateSize; ++col) {
@@ -181,7 +181,7 @@ TEST(Ekf, FusingASampleIsTheBatchUpdateLinearisedAtThePrior) {
     estimation::Ekf<double> ekf;
     ekf.reset_to(x, p);
     std::array<estimation::FuseResult, 7> results{};
-    ekf.fuse_sample(b, z, io::kAllChannelsValid, sigma, 1e3, results);
+    ekf.fuse_sample(b, z, layout::kAllChannelsMask, sigma, 1e3, results);
     for (int i = 0; i < 7; ++i) {
       EXPECT_TRUE(results[i].accepted);
       EXPECT_NEAR(ekf.state()[i], x_batch[i], 1e-9 * std::abs(x_batch[i]));

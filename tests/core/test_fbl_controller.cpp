@@ -145,7 +145,7 @@ TEST(FblController, OnlyOneLvValveOpensAndNeitherAgainstItsPressureDrop) {
     if (p[model::kLvGasPressure] <= b.atmospheric_pressure_pa) {
       EXPECT_EQ(g[model::kLvVentValve], 0.0);
     }
-    for (int i = 0; i < model::kGasValveCount; ++i) {
+    for (int i = 0; i < layout::kGasValveCount; ++i) {
       EXPECT_GE(g[i], 0.0);
       EXPECT_LE(g[i], g_max[i]);
     }

@@ -50,7 +50,7 @@ TEST(SensorCalibration, ARailedOrMissingChannelIsNotUsable) {
   // Code 0 is 20 mmHg below atmospheric: no tank of the bench reads that.
   const auto cal = io::SensorCalibration<float>::uniform(float(units::mmhg_to_pa(-20.0)), 40000.0f, 4095);
   io::SensorSample s;
-  s.valid_mask = io::kAllChannelsValid & ~(1u << 3);
+  s.valid_mask = layout::kAllChannelsMask & ~(1u << 3);
   s.counts = {1000, 0, 4095, 1000, 1000, 1, 4094};
   EXPECT_TRUE(cal.usable(0, s));
   EXPECT_FALSE(cal.usable(1, s)) << "bottom rail, below atmospheric";
@@ -59,7 +59,7 @@ TEST(SensorCalibration, ARailedOrMissingChannelIsNotUsable) {
   EXPECT_TRUE(cal.usable(5, s));
   EXPECT_TRUE(cal.usable(6, s));
   auto no_lv_gas = cal;
-  no_lv_gas.enabled_mask = io::kAllChannelsValid & ~(1u << 0);
+  no_lv_gas.enabled_mask = layout::kAllChannelsMask & ~(1u << 0);
   EXPECT_FALSE(no_lv_gas.usable(0, s)) << "not fitted on this bench";
 }
 
@@ -68,7 +68,7 @@ TEST(SensorCalibration, ARailedOrMissingChannelIsNotUsable) {
 // atmospheric only says "at most this": not a measurement.
 TEST(SensorCalibration, TheBottomRailIsAMeasurementWhereItIsAtmospheric) {
   io::SensorSample s;
-  s.valid_mask = io::kAllChannelsValid;
+  s.valid_mask = layout::kAllChannelsMask;
   s.counts = {0, 0, 0, 0, 0, 0, 0};
   const auto gauge = io::SensorCalibration<float>::uniform(0.0f, float(units::mmhg_to_pa(300.0)), 4095);
   const auto above = io::SensorCalibration<float>::uniform(float(units::mmhg_to_pa(10.0)),

@@ -63,7 +63,7 @@ class FirmwareApplicationDrive final : public sim::Drive {
     const bool running = (d.status & status::kRunning) != 0;
     d.v_ref_m3 = running ? double(report.v_ref_m3) : sim::kNotAvailable;
     d.v_lv_estimate_m3 = double(report.estimate[model::kLvLiquidVolume]);
-    for (int i = 0; i < model::kPressureChannelCount; ++i) {
+    for (int i = 0; i < layout::kPressureChannelCount; ++i) {
       d.estimated_pressures_pa[i] = double(report.estimated_pressures_pa[i]);
     }
     d.collective_capacitance_kg_per_pa = double(report.collective_capacitance_kg_per_pa);

@@ -147,7 +147,7 @@ TEST(Application, MissedTicksAreCounted) {
 TEST(Application, StaleSampleIsHandedOverAsInvalid) {
   Rig rig;
   rig.period({1, 2, 3, 4, 5, 6, 7});
-  EXPECT_EQ(rig.script.last_sample.valid_mask, hal::kAllChannelsValid);
+  EXPECT_EQ(rig.script.last_sample.valid_mask, layout::kAllChannelsMask);
   rig.tick.fire();  // no new scan this period
   rig.app.poll();
   EXPECT_EQ(rig.script.last_sample.valid_mask, 0);

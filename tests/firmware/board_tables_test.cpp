@@ -28,8 +28,8 @@ TEST(BoardTables, SevenSensorsOnDistinctPinsAndInputsInChannelOrder) {
     pins.insert(key(sensor.pin));
     inputs.insert({static_cast<int>(sensor.adc), sensor.adc_input});
   }
-  EXPECT_EQ(pins.size(), hal::kPressureChannelCount);
-  EXPECT_EQ(inputs.size(), hal::kPressureChannelCount);
+  EXPECT_EQ(pins.size(), layout::kPressureChannelCount);
+  EXPECT_EQ(inputs.size(), layout::kPressureChannelCount);
 }
 
 // RM0385 / datasheet: which pins each converter input is bonded to.
@@ -68,8 +68,8 @@ TEST(BoardTables, SevenValvesOnDistinctPinsAndTimerChannels) {
     pins.insert(key(valve.pin));
     outputs.insert({valve.pwm.timer_base, valve.pwm.channel});
   }
-  EXPECT_EQ(pins.size(), hal::kValveCount);
-  EXPECT_EQ(outputs.size(), hal::kValveCount);
+  EXPECT_EQ(pins.size(), layout::kGasValveCount);
+  EXPECT_EQ(outputs.size(), layout::kGasValveCount);
 }
 
 TEST(BoardTables, ValveAndSensorPinsDoNotCollideWithEachOtherOrTheVcp) {
@@ -109,7 +109,7 @@ TEST(BoardTables, ValveCurrentCodesSpanTheDriverRange) {
 
 TEST(BoardTables, CalibrationRoundTripIsExactForAllCodes) {
   const auto& calibration = kDefaultCalibration;
-  for (int channel = 0; channel < static_cast<int>(hal::kPressureChannelCount); ++channel) {
+  for (int channel = 0; channel < static_cast<int>(layout::kPressureChannelCount); ++channel) {
     for (std::uint32_t code = 0; code <= kAdcFullScaleCode; ++code) {
       const float pa = calibration.gauge_pa(channel, static_cast<std::uint16_t>(code));
       ASSERT_EQ(calibration.counts(channel, pa), code) << "channel " << channel << " code " << code;
@@ -120,7 +120,7 @@ TEST(BoardTables, CalibrationRoundTripIsExactForAllCodes) {
 TEST(BoardTables, DefaultCalibrationSpansZeroToThreeHundredMmHg) {
   const auto& calibration = kDefaultCalibration;
   EXPECT_EQ(calibration.full_scale_counts, 4095);
-  for (int channel = 0; channel < static_cast<int>(hal::kPressureChannelCount); ++channel) {
+  for (int channel = 0; channel < static_cast<int>(layout::kPressureChannelCount); ++channel) {
     EXPECT_FLOAT_EQ(calibration.gauge_pa(channel, 0), 0.0f);
     EXPECT_NEAR(units::pa_to_mmhg(calibration.gauge_pa(channel, kAdcFullScaleCode)), 300.0f, 1e-3f);
     EXPECT_EQ(calibration.counts(channel, -100.0f), 0) << "below range clamps";

@@ -96,7 +96,7 @@ TEST(DefaultConfigBlob, AgreesWithTheBoardWiring) {
   // Sensors: 0..300 mmHg over 4095 counts, the board's default calibration.
   EXPECT_EQ(c.sensors.full_scale_counts, 4095);
   EXPECT_EQ(c.sensors.full_scale_counts, board::kAdcFullScaleCode);
-  EXPECT_EQ(c.sensors.enabled_mask, io::kAllChannelsValid);
+  EXPECT_EQ(c.sensors.enabled_mask, layout::kAllChannelsMask);
   for (std::size_t ch = 0; ch < c.sensors.channels.size(); ++ch) {
     const auto& channel = c.sensors.channels[ch];
     const auto& wired = board::kDefaultCalibration.channels[ch];

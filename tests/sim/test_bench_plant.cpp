@@ -67,7 +67,7 @@ TEST(BenchPlant, AtEquilibriumWithValvesClosedEveryPressureStaysConstant) {
   const GasConductances<double> closed = GasConductances<double>::Zero();
   for (int k = 0; k < 60000; ++k) plant.advance(closed, 1e-3);
   const BenchPressures<double> p = plant.pressures();
-  for (int i = 0; i < model::kPressureChannelCount; ++i) {
+  for (int i = 0; i < layout::kPressureChannelCount; ++i) {
     EXPECT_NEAR(p[i], p0[i], 1e-6) << "channel " << i;  // Pa, after 60 s
   }
 }
@@ -155,7 +155,7 @@ TEST(BenchPlant, EachGasMassChangesByItsIntegratedInflowMinusOutflow) {
   const auto& q = in.gas_kg;
   // The plant's integrals are the ones the balances below use; they must be
   // the flows of eq. 2, to the quadrature's O(h²) error (≈ 3e-5 here) …
-  for (int v = 0; v < model::kGasValveCount; ++v) {
+  for (int v = 0; v < layout::kGasValveCount; ++v) {
     ASSERT_GT(std::abs(quadrature_kg[v]), 0.0) << "valve g" << v + 1 << " moved no gas";
     EXPECT_NEAR(q[v], quadrature_kg[v], 1e-4 * std::abs(quadrature_kg[v])) << "valve g" << v + 1;
   }

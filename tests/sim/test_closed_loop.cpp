@@ -169,9 +169,9 @@ TEST(ClosedLoop, HeartRateSweepWithDefaultNoiseRaisesCardiacOutput) {
 
 // Each channel can be left out (a sensor not fitted): the loop still tracks.
 TEST(ClosedLoop, TracksWithAnyOneSensorMissing) {
-  for (int missing = 0; missing < model::kPressureChannelCount; ++missing) {
+  for (int missing = 0; missing < layout::kPressureChannelCount; ++missing) {
     std::string mask = "sensors.enabled=[";
-    for (int ch = 0; ch < model::kPressureChannelCount; ++ch) mask += std::string(ch ? "," : "") + (ch == missing ? "false" : "true");
+    for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) mask += std::string(ch ? "," : "") + (ch == missing ? "false" : "true");
     const auto r = sim::run_scenario(scenario("pv", {mask + "]", "duration_s=10"}), {});
     EXPECT_EQ(r.fault_code, 0u) << "without channel " << missing;
     EXPECT_LE(r.v_lv_tracking_rmse_ml, 1.0) << "without channel " << missing;

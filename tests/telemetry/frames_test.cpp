@@ -59,11 +59,6 @@ TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(payload_size(static_cast<MessageType>(0x0A)), 0u);
 }
 
-TEST(Frames, ChannelAndValveOrderMatchTheModel) {
-  EXPECT_EQ(kSensorChannelCount, static_cast<std::size_t>(model::kPressureChannelCount));
-  EXPECT_EQ(kValveCount, static_cast<std::size_t>(model::kGasValveCount));
-}
-
 // ---- round trips of every type -----------------------------------------------
 
 template <class M>

@@ -60,12 +60,12 @@ inline constexpr std::size_t kBlobCrcSize = 2;
 inline constexpr std::size_t kPayloadSize =
     16 * 4                                                   // bench: 16 floats
     + 4                                                      // control_period_s
-    + model::kPressureChannelCount * 8 + 2 + 1               // sensors: offset and gain per channel, full scale, mask
-    + model::kPressureChannelCount * 4                       // sensor_sigma_pa
+    + layout::kPressureChannelCount * 8 + 2 + 1               // sensors: offset and gain per channel, full scale, mask
+    + layout::kPressureChannelCount * 4                       // sensor_sigma_pa
     + 1 + 1 + io::kMaxCurrentPoints * 4 + io::kMaxPressurePoints * 4 +
     io::kMaxPressurePoints * io::kMaxCurrentPoints * 4       // valve_characteristic
-    + model::kGasValveCount * (4 + 4 + 2)                    // valves
-    + model::kGasValveCount * 4                              // cushion_conductances
+    + layout::kGasValveCount * (4 + 4 + 2)                    // valves
+    + layout::kGasValveCount * 4                              // cushion_conductances
     + 4 * 4 + 3 * 4 + 4 + 4 + 4 * 4                          // ekf
     + 5 * 4                                                  // reference
     + 4                                                      // p1_ref_gauge_pa
@@ -397,7 +397,7 @@ template <class C, class Visitor>
     visit(Field::valves_full_scale_code, static_cast<std::uint8_t>(v), full_scale_code);
   }
 
-  for (int v = 0; v < model::kGasValveCount; ++v) {
+  for (int v = 0; v < layout::kGasValveCount; ++v) {
     visit(Field::cushion_conductances, static_cast<std::uint8_t>(v), cushion_conductances(v));
   }
 
@@ -609,7 +609,7 @@ constexpr bool stable_gain(float a) noexcept { return a > -1.0f && a < 1.0f; }
                   i);
   }
   check.require(c.sensors.full_scale_counts > 1, BE::out_of_range, Field::sensors_full_scale_counts);
-  check.require((c.sensors.enabled_mask & ~io::kAllChannelsValid) == 0, BE::out_of_range, Field::sensors_enabled_mask);
+  check.require((c.sensors.enabled_mask & ~layout::kAllChannelsMask) == 0, BE::out_of_range, Field::sensors_enabled_mask);
   for (std::size_t i = 0; i < c.sensor_sigma_pa.size(); ++i) {
     check.require(c.sensor_sigma_pa[i] > 0.0f, BE::out_of_range, Field::sensor_sigma_pa, i);
   }
@@ -674,7 +674,7 @@ constexpr bool stable_gain(float a) noexcept { return a > -1.0f && a < 1.0f; }
     check.require(valve.full_scale_current_ma > 0.0f, BE::out_of_range, Field::valves_full_scale_current_ma, v);
     check.require(valve.full_scale_code > 0, BE::out_of_range, Field::valves_full_scale_code, v);
   }
-  for (int v = 0; v < model::kGasValveCount; ++v) {
+  for (int v = 0; v < layout::kGasValveCount; ++v) {
     const float held = c.cushion_conductances(v);
     check.require(held >= 0.0f && held <= c.valves[static_cast<std::size_t>(v)].max_conductance_kg_per_pa_s,
                   BE::out_of_range, Field::cushion_conductances, static_cast<std::size_t>(v));

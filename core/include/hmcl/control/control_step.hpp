@@ -30,9 +30,9 @@ struct ControlConfig {
   model::BenchParameters<T> bench{};
   T control_period_s{};
   io::SensorCalibration<T> sensors{};
-  std::array<T, model::kPressureChannelCount> sensor_sigma_pa{};  // measurement noise the EKF assumes
+  std::array<T, layout::kPressureChannelCount> sensor_sigma_pa{};  // measurement noise the EKF assumes
   io::ValveCharacteristic<T> valve_characteristic{};
-  std::array<io::ValveDrive<T>, model::kGasValveCount> valves{};
+  std::array<io::ValveDrive<T>, layout::kGasValveCount> valves{};
   model::GasConductances<T> cushion_conductances = model::GasConductances<T>::Zero();  // g4..g7 held
   estimation::EkfTuning<T> ekf{};
   ReferenceSettings<T> reference{};  // at start; commands change it
@@ -44,7 +44,7 @@ struct ControlConfig {
 
   model::GasConductances<T> max_conductances() const {
     model::GasConductances<T> g;
-    for (int i = 0; i < model::kGasValveCount; ++i) g[i] = valves[i].max_conductance_kg_per_pa_s;
+    for (int i = 0; i < layout::kGasValveCount; ++i) g[i] = valves[i].max_conductance_kg_per_pa_s;
     return g;
   }
 };
@@ -82,7 +82,7 @@ struct StepReport {
   FblCommand<T> fbl{};
   std::uint8_t usable_mask = 0;
   std::uint8_t rejected_mask = 0;
-  std::array<float, model::kPressureChannelCount> normalized_innovation_squared{};
+  std::array<float, layout::kPressureChannelCount> normalized_innovation_squared{};
   // The estimated path resistances (Pa·s/m³) the controller used this step.
   T mitral_resistance_estimate{}, aortic_resistance_estimate{}, systemic_resistance_estimate{};
   bool model_disagreement = false;  // this sample: two or more channels beyond the gate
@@ -91,7 +91,7 @@ struct StepReport {
 
 template <typename T>
 struct ValveOutputs {
-  std::array<std::uint16_t, model::kGasValveCount> dac_codes{};
+  std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};
   model::GasConductances<T> conductances = model::GasConductances<T>::Zero();  // what the codes give
   std::uint16_t status = 0;      // telemetry::status_bits
   std::uint16_t fault_code = 0;  // safety::faults, latched

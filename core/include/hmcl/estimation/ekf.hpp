@@ -87,7 +87,7 @@ class Ekf {
   // x from the first frame: each tank's liquid from its head, its gas mass
   // from the gas law; P from the measurement noise through that map.
   void initialize(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& absolute_pa,
-                  std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
+                  std::uint8_t usable_mask, const std::array<T, layout::kPressureChannelCount>& sigma_pa,
                   const EkfTuning<T>& tuning) {
     using namespace model;
     x_.setZero();
@@ -217,7 +217,7 @@ class Ekf {
   // state. Rejects innovations beyond the gate.
   FuseResult fuse(const model::BenchParameters<T>& bench, int channel, T measured_abs_pa, T sigma_pa,
                   T gate_sigma) {
-    if (channel < 0 || channel >= model::kPressureChannelCount) return {};
+    if (channel < 0 || channel >= layout::kPressureChannelCount) return {};
     return fuse_row(measurement_row(bench, state(), channel), measured_abs_pa, sigma_pa, gate_sigma);
   }
 
@@ -237,8 +237,8 @@ class Ekf {
   // path). A bench change is learned within a few samples; the supervisor
   // latches a disagreement that persists (docs/control.md §6).
   SampleVerdict fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
-                            std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
-                            T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results,
+                            std::uint8_t usable_mask, const std::array<T, layout::kPressureChannelCount>& sigma_pa,
+                            T gate_sigma, std::array<FuseResult, layout::kPressureChannelCount>& results,
                             const EkfTuning<T>& tuning) {
     using namespace model;
     const FilterState prior = x_;
@@ -285,8 +285,8 @@ class Ekf {
   // The 7-channel form without a tuning: no parameter release, no bounds
   // (tests of the bench block alone).
   void fuse_sample(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& measured_abs_pa,
-                   std::uint8_t usable_mask, const std::array<T, model::kPressureChannelCount>& sigma_pa,
-                   T gate_sigma, std::array<FuseResult, model::kPressureChannelCount>& results) {
+                   std::uint8_t usable_mask, const std::array<T, layout::kPressureChannelCount>& sigma_pa,
+                   T gate_sigma, std::array<FuseResult, layout::kPressureChannelCount>& results) {
     (void)fuse_sample(bench, measured_abs_pa, usable_mask, sigma_pa, gate_sigma, results, EkfTuning<T>{});
   }
 

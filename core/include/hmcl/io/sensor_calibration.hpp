@@ -25,9 +25,9 @@ struct ChannelCalibration {
 
 template <typename T>
 struct SensorCalibration {
-  std::array<ChannelCalibration<T>, model::kPressureChannelCount> channels{};
+  std::array<ChannelCalibration<T>, layout::kPressureChannelCount> channels{};
   std::uint16_t full_scale_counts = 4095;
-  std::uint8_t enabled_mask = kAllChannelsValid;  // channels fitted on this bench
+  std::uint8_t enabled_mask = layout::kAllChannelsMask;  // channels fitted on this bench
 
   T gauge_pa(int channel, std::uint16_t counts) const {
     const auto& c = channels[channel];

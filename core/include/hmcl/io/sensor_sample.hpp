@@ -5,15 +5,13 @@
 #include <array>
 #include <cstdint>
 
-#include "hmcl/model/bench_state.hpp"
+#include "hmcl/bench_layout.hpp"
 
 namespace hmcl::io {
 
 struct SensorSample {
-  std::array<std::uint16_t, model::kPressureChannelCount> counts{};
-  std::uint8_t valid_mask = 0;  // bit i set: channel i was converted
+  std::array<std::uint16_t, layout::kPressureChannelCount> counts{};
+  std::uint8_t valid_mask = 0;  // bit i set: channel i was converted (layout::kAllChannelsMask: all)
 };
-
-inline constexpr std::uint8_t kAllChannelsValid = 0x7F;
 
 }  // namespace hmcl::io

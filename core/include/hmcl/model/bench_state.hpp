@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include "hmcl/bench_layout.hpp"
+
 namespace hmcl::model {
 
 inline constexpr int kStateSize = 7;
@@ -21,29 +23,14 @@ enum StateIndex : int {
   kLaLiquidVolume = 6,  // V_LA
 };
 
-// The seven pressure sensors, in the paper's order of eq. 45.
-enum PressureChannel : int {
-  kBalancePressure = 0,   // P_1
-  kLvGasPressure = 1,     // P_LV,g
-  kLvPressure = 2,        // P_LV (bottom)
-  kAoGasPressure = 3,     // P_AO,g
-  kAoPressure = 4,        // P_AO (bottom)
-  kLaGasPressure = 5,     // P_LA,g
-  kLaPressure = 6,        // P_LA (bottom)
-};
-inline constexpr int kPressureChannelCount = 7;
-
-// The seven proportional gas valves of Figure 1.
-enum GasValve : int {
-  kSupplyValve = 0,     // g1: compressor -> Tank 1
-  kLvInletValve = 1,    // g2: Tank 1 -> LV gas
-  kLvVentValve = 2,     // g3: LV gas -> atmosphere
-  kLaInletValve = 3,    // g4: Tank 1 -> LA gas
-  kAoInletValve = 4,    // g5: Tank 1 -> AO gas
-  kLaVentValve = 5,     // g6: LA gas -> atmosphere
-  kAoVentValve = 6,     // g7: AO gas -> atmosphere
-};
-inline constexpr int kGasValveCount = 7;
+// The sensors and valves are numbered once, in hmcl/bench_layout.hpp; the
+// model re-exports the names its equations use (kLvPressure, kLvVentValve, …).
+using layout::PressureChannel;
+using enum layout::PressureChannel;
+using layout::GasValve;
+using enum layout::GasValve;
+using layout::kPressureChannelCount;
+using layout::kGasValveCount;
 
 template <typename T> using BenchState = Eigen::Matrix<T, kStateSize, 1>;
 template <typename T> using BenchPressures = Eigen::Matrix<T, kPressureChannelCount, 1>;

@@ -44,9 +44,9 @@ struct SafetyLimits {
 
 struct SupervisorState {
   std::uint16_t latched = 0;
-  std::array<std::uint16_t, model::kPressureChannelCount> missing_run{};
-  std::array<std::uint16_t, model::kPressureChannelCount> rejected_run{};
-  std::array<std::uint32_t, model::kPressureChannelCount> rejected_total{};
+  std::array<std::uint16_t, layout::kPressureChannelCount> missing_run{};
+  std::array<std::uint16_t, layout::kPressureChannelCount> rejected_run{};
+  std::array<std::uint32_t, layout::kPressureChannelCount> rejected_total{};
   std::uint16_t disagreement_run = 0;  // consecutive samples in model disagreement
   std::uint16_t parameter_bound_run = 0;  // consecutive samples with a path conductance scale on a bound
 };
@@ -90,7 +90,7 @@ inline void restart_runs(SupervisorState& s) {
 template <typename T>
 std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const SupervisorInputs<T>& in) {
   std::uint16_t now = 0;
-  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     const bool enabled = (in.enabled_mask >> ch) & 1u;
     const bool usable = (in.usable_mask >> ch) & 1u;
     const bool rejected = (in.rejected_mask >> ch) & 1u;

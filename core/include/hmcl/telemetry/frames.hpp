@@ -27,6 +27,7 @@
 #include <span>
 #include <type_traits>
 
+#include "hmcl/bench_layout.hpp"
 #include "hmcl/telemetry/cobs.hpp"
 #include "hmcl/telemetry/crc16.hpp"
 
@@ -38,11 +39,9 @@ static_assert(std::numeric_limits<float>::is_iec559 && sizeof(float) == 4,
 inline constexpr std::uint8_t kProtocolVersion = 2;
 inline constexpr std::uint8_t kFrameDelimiter = 0x00;
 
-// Index i of SensorSample::counts is model::PressureChannel i (P1, P_LV,g,
+// Index i of SensorSample::counts is layout::PressureChannel i (P1, P_LV,g,
 // P_LV, P_AO,g, P_AO, P_LA,g, P_LA); index i of the valve arrays is
-// model::GasValve i (g1..g7).
-inline constexpr std::size_t kSensorChannelCount = 7;
-inline constexpr std::size_t kValveCount = 7;
+// layout::GasValve i (g1..g7).
 
 enum class MessageType : std::uint8_t {
   sensor_sample = 0x01,  // host -> target (lockstep / replay)
@@ -152,7 +151,7 @@ struct SensorSample {
   static constexpr MessageType kType = MessageType::sensor_sample;
   static constexpr std::size_t kPayloadSize = 15;
 
-  std::array<std::uint16_t, kSensorChannelCount> counts{};  // raw 12-bit ADC counts
+  std::array<std::uint16_t, layout::kPressureChannelCount> counts{};  // raw 12-bit ADC counts
   std::uint8_t channel_valid_mask = 0;                      // bit i: counts[i] is valid
 
   template <class Self, class Visitor>
@@ -166,8 +165,8 @@ struct ValveCommand {
   static constexpr MessageType kType = MessageType::valve_command;
   static constexpr std::size_t kPayloadSize = 50;
 
-  std::array<std::uint16_t, kValveCount> dac_codes{};  // valve current codes, g1..g7
-  std::array<float, kValveCount> conductance{};        // kg/(Pa·s), g1..g7
+  std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};  // valve current codes, g1..g7
+  std::array<float, layout::kGasValveCount> conductance{};        // kg/(Pa·s), g1..g7
   std::uint16_t status = 0;                            // status_bits
   std::uint16_t fault_code = kFaultCodeNone;
   std::uint32_t step_cycles = 0;  // cycles (board) or instructions (QEMU) of the control step

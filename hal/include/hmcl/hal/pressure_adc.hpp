@@ -11,7 +11,7 @@ namespace hmcl::hal {
 
 struct PressureSample {
   PressureCounts counts{};
-  std::uint8_t valid_mask = 0;  // see kAllChannelsValid
+  std::uint8_t valid_mask = 0;  // bit i: channel i (layout::kAllChannelsMask: all)
   std::uint32_t sequence = 0;   // increments once per completed scan
 };
 

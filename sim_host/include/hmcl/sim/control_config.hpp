@@ -24,9 +24,9 @@ io::ValveCharacteristic<T> valve_characteristic(const ValveSettings& v) {
 }
 
 template <typename T>
-std::array<io::ValveDrive<T>, model::kGasValveCount> valve_drives(const Scenario& s) {
-  std::array<io::ValveDrive<T>, model::kGasValveCount> drives{};
-  for (int i = 0; i < model::kGasValveCount; ++i) {
+std::array<io::ValveDrive<T>, layout::kGasValveCount> valve_drives(const Scenario& s) {
+  std::array<io::ValveDrive<T>, layout::kGasValveCount> drives{};
+  for (int i = 0; i < layout::kGasValveCount; ++i) {
     drives[i].max_conductance_kg_per_pa_s = T(s.g_max[i]);
     drives[i].full_scale_current_ma = T(s.valves.full_scale_current_ma);
     drives[i].full_scale_code = static_cast<std::uint16_t>((1u << s.valves.dac_bits) - 1u);
@@ -58,7 +58,7 @@ control::ControlConfig<T> control_config(const Scenario& s) {
                                                 T(mmhg_to_pa(s.sensors.range_max_mmhg)),
                                                 static_cast<std::uint16_t>(full_scale));
   c.sensors.enabled_mask = 0;
-  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     if (s.sensors.enabled[ch]) c.sensors.enabled_mask = static_cast<std::uint8_t>(c.sensors.enabled_mask | (1u << ch));
   }
   c.sensor_sigma_pa.fill(T(measurement_sigma_pa(s.sensors, s.ekf)));

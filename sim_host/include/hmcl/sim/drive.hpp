@@ -26,7 +26,7 @@ struct DriveStep {
   // actuator model turns into conductances at the bench's true pressures.
   model::GasConductances<double> conductances = model::GasConductances<double>::Zero();
   bool drives_valve_codes = false;
-  std::array<std::uint16_t, model::kGasValveCount> dac_codes{};
+  std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};
   double v_ref_m3 = kNotAvailable;
   double v_lv_estimate_m3 = kNotAvailable;
   model::BenchPressures<double> estimated_pressures_pa =
@@ -50,7 +50,7 @@ inline SupervisorChannels supervisor_channels(const safety::SupervisorState& sup
                                               std::uint16_t max_rejected_steps) {
   SupervisorChannels channels;
   channels.rejected_samples = supervisor.rejected_total;
-  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     if (supervisor.rejected_run[std::size_t(ch)] > max_rejected_steps) {
       channels.implausible_mask = static_cast<std::uint8_t>(channels.implausible_mask | (1u << ch));
     }
@@ -66,7 +66,7 @@ void describe_core_step(DriveStep& d, const control::ControlState<T>& state, con
   const bool running = (d.status & telemetry::status_bits::kRunning) != 0;
   d.v_ref_m3 = running ? double(r.v_ref_m3) : kNotAvailable;
   d.v_lv_estimate_m3 = double(r.estimate[model::kLvLiquidVolume]);
-  for (int i = 0; i < model::kPressureChannelCount; ++i) d.estimated_pressures_pa[i] = double(r.estimated_pressures_pa[i]);
+  for (int i = 0; i < layout::kPressureChannelCount; ++i) d.estimated_pressures_pa[i] = double(r.estimated_pressures_pa[i]);
   d.collective_capacitance_kg_per_pa = double(r.collective_capacitance_kg_per_pa);
   d.beat_index = r.beat_index;
   d.pressure_error_pa = double(r.fbl.pressure_error_pa);

@@ -17,12 +17,12 @@ namespace hmcl::sim {
 
 // The pressure channels as the summary names them (model::PressureChannel
 // order, the CSV's columns without their unit).
-inline constexpr std::array<const char*, model::kPressureChannelCount> kPressureChannelNames = {
+inline constexpr std::array<const char*, layout::kPressureChannelCount> kPressureChannelNames = {
     "p1", "p_lv_gas", "p_lv", "p_ao_gas", "p_ao", "p_la_gas", "p_la"};
 
 // What the safety supervisor holds per pressure channel at one step.
 struct SupervisorChannels {
-  std::array<std::uint32_t, model::kPressureChannelCount> rejected_samples{};  // by the innovation gate, so far
+  std::array<std::uint32_t, layout::kPressureChannelCount> rejected_samples{};  // by the innovation gate, so far
   std::uint8_t implausible_mask = 0;  // bit i: channel i's run of rejections is beyond safety.max_rejected_steps
 };
 
@@ -67,7 +67,7 @@ struct RunSummary {
   double first_fault_s = kNotMeasured;
   // Samples of each channel the innovation gate rejected over the run; none
   // without a supervisor (open loop).
-  std::optional<std::array<std::uint32_t, model::kPressureChannelCount>> rejected_samples_per_channel;
+  std::optional<std::array<std::uint32_t, layout::kPressureChannelCount>> rejected_samples_per_channel;
   // The channels whose runs of rejections latched sensor_implausible (bit i: channel i).
   std::uint8_t implausible_channel_mask = 0;
   // Bench events of the simulated plant (not of the controller's estimate):
@@ -156,7 +156,7 @@ class SummaryAccumulator {
   unsigned faults_ = 0;
   unsigned last_fault_code_ = 0;
   double first_fault_s_ = std::numeric_limits<double>::quiet_NaN();
-  std::optional<std::array<std::uint32_t, model::kPressureChannelCount>> rejected_samples_;
+  std::optional<std::array<std::uint32_t, layout::kPressureChannelCount>> rejected_samples_;
   std::uint8_t implausible_mask_ = 0;
   long model_disagreement_steps_ = 0;
 };

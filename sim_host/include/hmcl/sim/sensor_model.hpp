@@ -14,7 +14,7 @@
 namespace hmcl::sim {
 
 struct AdcSample {
-  std::array<std::uint16_t, model::kPressureChannelCount> counts{};
+  std::array<std::uint16_t, layout::kPressureChannelCount> counts{};
   std::uint8_t valid_mask = 0;  // bit i: channel i present
 };
 

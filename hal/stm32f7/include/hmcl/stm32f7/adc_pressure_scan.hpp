@@ -34,7 +34,7 @@ template <typename ScanAdc, typename Stream, std::size_t ScanLength, typename Co
 class AdcPressureScan {
   static constexpr bool kHasCompanion = !std::is_same_v<CompanionAdc, NoCompanionAdc>;
   static constexpr std::size_t kChannelCount = ScanLength + (kHasCompanion ? 1 : 0);
-  static_assert(kChannelCount == hal::kPressureChannelCount);
+  static_assert(kChannelCount == layout::kPressureChannelCount);
 
  public:
   struct Config {

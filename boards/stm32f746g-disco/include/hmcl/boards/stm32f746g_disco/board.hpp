@@ -24,8 +24,8 @@
 
 namespace hmcl::boards::stm32f746g_disco {
 
-using hal::PressureChannel;
-using hal::Valve;
+using layout::PressureChannel;
+using layout::GasValve;
 using stm32f7::Pin;
 using stm32f7::Port;
 
@@ -72,14 +72,14 @@ struct SensorWiring {
 // (ADC1_IN4), which leaves the board only on the camera connector P1 and is
 // free when no camera module is fitted. ADC3 cannot convert PA4, so ADC1
 // converts it on the same trigger (see AdcPressureScan's companion).
-inline constexpr std::array<SensorWiring, hal::kPressureChannelCount> kSensors{{
-    {PressureChannel::p1, "P1", {Port::a, 0}, "CN5 A0", AdcInstance::adc3, 0},
-    {PressureChannel::p_lv_gas, "P_LV,g", {Port::f, 10}, "CN5 A1", AdcInstance::adc3, 8},
-    {PressureChannel::p_lv, "P_LV", {Port::f, 9}, "CN5 A2", AdcInstance::adc3, 7},
-    {PressureChannel::p_ao_gas, "P_AO,g", {Port::f, 8}, "CN5 A3", AdcInstance::adc3, 6},
-    {PressureChannel::p_ao, "P_AO", {Port::f, 7}, "CN5 A4", AdcInstance::adc3, 5},
-    {PressureChannel::p_la_gas, "P_LA,g", {Port::f, 6}, "CN5 A5", AdcInstance::adc3, 4},
-    {PressureChannel::p_la, "P_LA", {Port::a, 4}, "P1 (camera) DCMI_HSYNC", AdcInstance::adc1, 4},
+inline constexpr std::array<SensorWiring, layout::kPressureChannelCount> kSensors{{
+    {layout::kBalancePressure, "P1", {Port::a, 0}, "CN5 A0", AdcInstance::adc3, 0},
+    {layout::kLvGasPressure, "P_LV,g", {Port::f, 10}, "CN5 A1", AdcInstance::adc3, 8},
+    {layout::kLvPressure, "P_LV", {Port::f, 9}, "CN5 A2", AdcInstance::adc3, 7},
+    {layout::kAoGasPressure, "P_AO,g", {Port::f, 8}, "CN5 A3", AdcInstance::adc3, 6},
+    {layout::kAoPressure, "P_AO", {Port::f, 7}, "CN5 A4", AdcInstance::adc3, 5},
+    {layout::kLaGasPressure, "P_LA,g", {Port::f, 6}, "CN5 A5", AdcInstance::adc3, 4},
+    {layout::kLaPressure, "P_LA", {Port::a, 4}, "P1 (camera) DCMI_HSYNC", AdcInstance::adc1, 4},
 }};
 
 inline constexpr std::size_t kScanLength = 6;  // ADC3 ranks; the seventh channel is ADC1's
@@ -110,7 +110,7 @@ inline constexpr io::SensorCalibration<float> kDefaultCalibration = [] {
 enum class ValveRole : std::uint8_t { inlet, vent };
 
 struct ValveWiring {
-  Valve valve;
+  GasValve valve;
   std::string_view name;
   std::string_view path;  // what the valve connects (DESIGN.md §1)
   ValveRole role;
@@ -127,20 +127,20 @@ inline constexpr std::uint8_t kAfTim12 = 9;  // AF9: TIM12/13/14
 
 // Three timers, all PWM at the same frequency. g2/g3, the LV pair the
 // controller moves most, share TIM8 so they update on the same edge.
-inline constexpr std::array<ValveWiring, hal::kValveCount> kValves{{
-    {Valve::g1, "g1", "compressor -> Tank 1", ValveRole::inlet, true, {Port::c, 6}, "CN4 D1",
+inline constexpr std::array<ValveWiring, layout::kGasValveCount> kValves{{
+    {layout::kSupplyValve, "g1", "compressor -> Tank 1", ValveRole::inlet, true, {Port::c, 6}, "CN4 D1",
      {stm32f7::base::tim8, 1, true}, kAfTim8},
-    {Valve::g2, "g2", "Tank 1 -> LV", ValveRole::inlet, true, {Port::c, 7}, "CN4 D0",
+    {layout::kLvInletValve, "g2", "Tank 1 -> LV", ValveRole::inlet, true, {Port::c, 7}, "CN4 D0",
      {stm32f7::base::tim8, 2, true}, kAfTim8},
-    {Valve::g3, "g3", "LV -> atmosphere", ValveRole::vent, true, {Port::i, 2}, "CN7 D8",
+    {layout::kLvVentValve, "g3", "LV -> atmosphere", ValveRole::vent, true, {Port::i, 2}, "CN7 D8",
      {stm32f7::base::tim8, 4, true}, kAfTim8},
-    {Valve::g4, "g4", "Tank 1 -> LA", ValveRole::inlet, true, {Port::b, 8}, "CN7 D15",
+    {layout::kLaInletValve, "g4", "Tank 1 -> LA", ValveRole::inlet, true, {Port::b, 8}, "CN7 D15",
      {stm32f7::base::tim4, 3, false}, kAfTim4},
-    {Valve::g5, "g5", "Tank 1 -> AO", ValveRole::inlet, true, {Port::b, 9}, "CN7 D14",
+    {layout::kAoInletValve, "g5", "Tank 1 -> AO", ValveRole::inlet, true, {Port::b, 9}, "CN7 D14",
      {stm32f7::base::tim4, 4, false}, kAfTim4},
-    {Valve::g6, "g6", "LA -> atmosphere", ValveRole::vent, true, {Port::h, 6}, "CN4 D6",
+    {layout::kLaVentValve, "g6", "LA -> atmosphere", ValveRole::vent, true, {Port::h, 6}, "CN4 D6",
      {stm32f7::base::tim12, 1, false}, kAfTim12},
-    {Valve::g7, "g7", "AO -> atmosphere", ValveRole::vent, true, {Port::b, 15}, "CN7 D11",
+    {layout::kAoVentValve, "g7", "AO -> atmosphere", ValveRole::vent, true, {Port::b, 15}, "CN7 D11",
      {stm32f7::base::tim12, 2, false}, kAfTim12},
 }};
 

@@ -11,7 +11,7 @@ namespace hmcl::hal::host {
 class FakePressureAdc {
  public:
   // Makes `counts` the latest complete scan.
-  void publish(const PressureCounts& counts, std::uint8_t valid_mask = kAllChannelsValid) {
+  void publish(const PressureCounts& counts, std::uint8_t valid_mask = layout::kAllChannelsMask) {
     latest_.counts = counts;
     latest_.valid_mask = valid_mask;
     ++latest_.sequence;
