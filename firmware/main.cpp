@@ -32,6 +32,7 @@ using Controller = fw::CoreController<float>;
 using App = fw::Application<board::PressureScan, board::ValveOutputs, board::ScanCompleteTick, board::VcpLink,
                             mcu::IndependentWatchdog, mcu::DwtCycleCounter, Controller>;
 static_assert(App::kMaxBatchSize <= board::kLinkTxCapacity, "a tick's frames must fit the link's DMA buffer");
+static_assert(hmcl::config::kSlotSize <= board::kConfigSlotSectorBytes, "a configuration slot fits its flash sector");
 
 // Static storage, all in DTCM (.bss): the DMA buffers inside the drivers
 // must not be cached, and nothing here is on the stack.

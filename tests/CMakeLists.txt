@@ -28,3 +28,12 @@ add_subdirectory(qemu)
 if(HMCL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# defaults.json's keys and docs/formats.md's field table are generated from
+# the configuration's field table: they must match it.
+if(TARGET hmcl-export-config)
+  add_test(NAME config_schema_generated_files_match_the_field_table
+           COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/config_schema.py
+                   $<TARGET_FILE:hmcl-export-config> --check)
+  set_tests_properties(config_schema_generated_files_match_the_field_table PROPERTIES LABELS docs)
+endif()

@@ -3,6 +3,10 @@
 // for a board to carry as its built-in default.
 //   hmcl-export-config [FILE.json] [--scenario NAME] [--set key=value ...]
 //                      [--namespace NS] [--name IDENT] [--output PATH]
+//   hmcl-export-config --schema
+// --schema prints the configuration's field table (config/field_table.hpp)
+// as JSON, from which tools/config_schema.py writes defaults.json's keys and
+// the field table of docs/formats.md.
 // The scenario is loaded exactly as hmcl-sim loads it (sim::load_scenario);
 // the configuration is sim::control_config<float>(scenario), the one the
 // host run of the float core uses. Without --output the header goes to stdout.
@@ -10,6 +14,7 @@
 // output path that cannot be written, an open-loop drive), 3 the
 // configuration is not a valid blob (names the field), 4 cannot write.
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cctype>
 #include <cstdint>
@@ -23,6 +28,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/sim/command_line.hpp"
@@ -38,7 +45,8 @@ constexpr int kExitWrite = 4;
 
 const char* kUsage =
     "usage: hmcl-export-config [FILE.json] [--scenario NAME] [--set key=value ...]\n"
-    "                          [--namespace NS] [--name IDENT] [--output PATH]\n";
+    "                          [--namespace NS] [--name IDENT] [--output PATH]\n"
+    "       hmcl-export-config --schema\n";
 
 struct Options {
   hmcl::sim::ScenarioRequest request;
@@ -46,6 +54,58 @@ struct Options {
   std::string identifier = "kDefaultConfigBlob";
   std::optional<std::string> output;
 };
+
+// The field table, one object per field, in wire order, with its byte offset
+// in the blob of the newest format version.
+void print_schema() {
+  using namespace hmcl::config;
+  nlohmann::ordered_json fields = nlohmann::ordered_json::array();
+  constexpr const char* kSources[] = {"forwarded", "simulated", "derived"};
+  constexpr const char* kKeyUnits[] = {"si", "mmhg", "ml", "litre", "ml_per_s", "dyn_s_cm5", "choice",
+                                       "mmhg_above_atmosphere"};
+  constexpr const char* kBounds[] = {"[]", "(]", "[)", "()", "unchecked"};
+  std::size_t offset = kBlobHeaderSize;
+  std::array<std::size_t, kFieldCount> offsets{};
+  std::array<bool, kFieldCount> seen{};
+  const Config probe{};
+  visit_fields(
+      [&](Field f, std::uint8_t, const auto& value) {
+        const auto i = static_cast<std::size_t>(f);
+        if (!seen[i]) offsets[i] = offset;
+        seen[i] = true;
+        offset += sizeof(detail::wire_value(value));
+      },
+      probe);
+  for (std::size_t i = 1; i < kFieldCount; ++i) {
+    const FieldSpec& s = spec(static_cast<Field>(i));
+    nlohmann::ordered_json f;
+    f["number"] = i;
+    f["path"] = s.path;
+    f["since"] = s.since;
+    f["count"] = s.count;
+    f["wire_bytes"] = detail::kWireSizes[i - 1];
+    f["first_offset"] = offsets[i];
+    f["si_unit"] = s.si_unit;
+    f["source"] = kSources[static_cast<int>(s.source)];
+    f["key"] = s.key ? nlohmann::ordered_json(s.key) : nlohmann::ordered_json(nullptr);
+    f["key_unit"] = kKeyUnits[static_cast<int>(s.key_unit)];
+    f["lo"] = std::isinf(s.lo) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s.lo);
+    f["hi"] = std::isinf(s.hi) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s.hi);
+    f["bounds"] = kBounds[static_cast<int>(s.bounds)];
+    f["default"] = s.default_value;
+    f["doc"] = s.doc;
+    fields.push_back(f);
+  }
+  nlohmann::ordered_json schema;
+  schema["format_version"] = kFormatVersion;
+  schema["oldest_format_version"] = kOldestFormatVersion;
+  schema["blob_bytes"] = kBlobSize;
+  schema["payload_bytes"] = kPayloadSize;
+  schema["choices"] = {{"controller", hmcl::control::kControllerKindNames},
+                       {"paper.sign", hmcl::control::kPaperSignNames}};
+  schema["fields"] = fields;
+  std::cout << schema.dump(1) << "\n";
+}
 
 [[noreturn]] void usage_error(const std::string& message) {
   std::cerr << "hmcl-export-config: error: " << message << "\n" << kUsage;
@@ -105,6 +165,9 @@ Options parse(int argc, char** argv) {
     if (arg == "--help" || arg == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(std::fflush(stdout) == 0 ? 0 : kExitWrite);
+    } else if (arg == "--schema") {
+      print_schema();
+      std::exit(0);
     } else if (arg == "--scenario") {
       o.request.name = args.value();
     } else if (arg == "--set") {

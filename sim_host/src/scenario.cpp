@@ -12,9 +12,15 @@
 #include <span>
 #include <sstream>
 #include <string_view>
+#include <type_traits>
 
+#include "hmcl/config/blob_error.hpp"
+#include "hmcl/config/fields.hpp"
+#include "hmcl/config/validate.hpp"
+#include "hmcl/config/visit_fields.hpp"
 #include "hmcl/control/reference_generator.hpp"
 #include "hmcl/model/tank.hpp"
+#include "hmcl/sim/control_config.hpp"
 #include "hmcl/units.hpp"
 
 #ifndef HMCL_SCENARIO_DIR
@@ -285,6 +291,56 @@ class Reader {
 
   bool boolean(const std::string& path) const { return boolean_at(at(path), path); }
 
+  // A configuration field's key, in its key's unit, in the range the field
+  // table gives it (the board checks the same range).
+  double field(config::Field f) const {
+    const config::FieldSpec& spec = config::spec(f);
+    const std::string path = spec.key;
+    const double v = number_at(at(path), path);
+    bool inside = true;
+    switch (spec.bounds) {
+      case config::Bounds::kClosed: inside = v >= spec.lo && v <= spec.hi; break;
+      case config::Bounds::kOpenLow: inside = v > spec.lo && v <= spec.hi; break;
+      case config::Bounds::kOpenHigh: inside = v >= spec.lo && v < spec.hi; break;
+      case config::Bounds::kOpen: inside = v > spec.lo && v < spec.hi; break;
+      case config::Bounds::kUnchecked: break;
+    }
+    if (!inside) {
+      const bool open_low = spec.bounds == config::Bounds::kOpenLow || spec.bounds == config::Bounds::kOpen;
+      const bool open_high = spec.bounds == config::Bounds::kOpenHigh || spec.bounds == config::Bounds::kOpen;
+      throw ConfigError(path, "key '" + path + "' = " + format_number(v) + " is out of range " +
+                                  (open_low ? "(" : "[") + format_number(spec.lo) + ", " + format_number(spec.hi) +
+                                  (open_high ? ")" : "]"));
+    }
+    return v;
+  }
+
+  // The same, as the member stores it (SI; a choice's index; a whole number
+  // for an integer member).
+  template <class V>
+  V field_as(config::Field f) const {
+    const config::FieldSpec& spec = config::spec(f);
+    if constexpr (std::is_enum_v<V>) {
+      const auto names = control::choice_names(V{});
+      const std::string v = string(spec.key);
+      std::string list;
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        if (v == names[i]) return static_cast<V>(i);
+        list += (list.empty() ? "" : ", ") + std::string(names[i]);
+      }
+      throw ConfigError(spec.key, "key '" + std::string(spec.key) + "' = '" + v + "' is not one of: " + list);
+    } else {
+      const double v = field(f);
+      if constexpr (std::is_integral_v<V>) {
+        if (std::floor(v) != v) {
+          throw ConfigError(spec.key, "key '" + std::string(spec.key) + "' must be a whole number, got " +
+                                          format_number(v));
+        }
+      }
+      return static_cast<V>(v * config::si_per_key_unit(spec.key_unit));
+    }
+  }
+
   std::string string(const std::string& path) const {
     const json& v = at(path);
     if (!v.is_string()) throw ConfigError(path, "key '" + path + "' must be a string, got " + kind_name(v));
@@ -520,6 +576,20 @@ void check_summary_window(const Scenario& s, double heart_rate_bpm, const std::s
                                       " (a beat is complete once the next has begun)");
 }
 
+// The controller's configuration must pass the validator a board applies to
+// every upload (config/validate.hpp): one set of rules, so that no scenario
+// runs a configuration the firmware would refuse.
+void check_as_a_board_would(const Scenario& s) {
+  const config::DecodeError error = config::validate(control_config<float>(s));
+  if (error.ok()) return;
+  std::array<char, 96> text{};
+  config::describe(error, text);
+  const config::FieldSpec& spec = config::spec(error.field);
+  const std::string key = spec.key ? spec.key : spec.path;
+  throw ConfigError(key, std::string("the controller's configuration would be refused by the board: ") + text.data() +
+                             (spec.key ? " (key '" + key + "': " : " (derived: ") + spec.doc + ")");
+}
+
 }  // namespace
 
 long Scenario::period_count() const { return std::lround(duration_s / control_period_s); }
@@ -584,32 +654,38 @@ Scenario scenario_from_document(const json& document) {
   s.name = r.string("name");
   s.description = r.string("description");
   s.drive = r.choice("drive", {"closed_loop", "open_loop"}) == "open_loop" ? DriveKind::open_loop : DriveKind::closed_loop;
-  s.controller = r.choice("controller", {"fbl", "paper"}) == "paper" ? ControllerKind::paper : ControllerKind::fbl;
+  // Every field the simulator only hands to the controller, straight from the table.
+  config::visit_fields(
+      [&](config::Field f, std::uint8_t, auto& value) {
+        if (config::spec(f).source == config::Source::kForwarded) {
+          value = r.field_as<std::remove_cvref_t<decltype(value)>>(f);
+        }
+      },
+      s.tuning);
   s.duration_s = r.positive("duration_s", 86400.0);
-  s.control_period_s = r.number("control_period_s", 1.0e-4, 0.02);
+  s.control_period_s = r.field(config::Field::control_period_s);
   s.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 4294967295LL));
   s.summary_beats = static_cast<int>(r.integer("summary_beats", 1, 1000));
-  s.heart_rate_bpm = r.number("heart_rate_bpm", hmcl::control::kMinHeartRateBpm, hmcl::control::kMaxHeartRateBpm);
-  s.v_ref_max_ml = r.positive("v_ref_max_ml", 10000.0);
-  s.v_ref_min_ml = r.positive("v_ref_min_ml", 10000.0);
-  s.p1_ref_mmhg = r.number("p1_ref_mmhg", 0.0, 1000.0);
-  s.r_ao_dyn_s_cm5 = r.positive("r_ao_dyn_s_cm5", 1.0e6);
-  s.r_sys_dyn_s_cm5 = r.positive("r_sys_dyn_s_cm5", 1.0e6);
-  s.r_mitral_dyn_s_cm5 = r.positive("r_mitral_dyn_s_cm5", 1.0e6);
-  s.reference.ejection_s_per_sqrt_s = r.number("reference.ejection_s_per_sqrt_s", 0.05, hmcl::control::kMaxEjectionSPerSqrtS);
-  s.reference.fill_fraction_of_diastole = r.number("reference.fill_fraction_of_diastole", 0.1, 1.0);
+  s.heart_rate_bpm = r.field(config::Field::reference_heart_rate_bpm);
+  s.v_ref_max_ml = r.field(config::Field::reference_v_max_m3);
+  s.v_ref_min_ml = r.field(config::Field::reference_v_min_m3);
+  s.p1_ref_mmhg = r.field(config::Field::p1_ref_gauge_pa);
+  s.r_ao_dyn_s_cm5 = r.field(config::Field::bench_aortic_resistance_pa_s_per_m3);
+  s.r_sys_dyn_s_cm5 = r.field(config::Field::bench_systemic_resistance_pa_s_per_m3);
+  s.r_mitral_dyn_s_cm5 = r.field(config::Field::bench_mitral_resistance_pa_s_per_m3);
 
   auto& b = s.bench;
-  b.temperature_k = r.number("bench.temperature_k", 250.0, 350.0);
-  b.gas_constant_j_per_kg_k = r.positive("bench.gas_constant_j_per_kg_k", 1.0e4);
-  b.liquid_density_kg_per_m3 = r.number("bench.liquid_density_kg_m3", 500.0, 2000.0);
-  b.gravity_m_per_s2 = r.number("bench.gravity_m_s2", 9.7, 9.9);
-  b.atmospheric_pressure_pa = r.number("bench.atmospheric_pressure_pa", 5.0e4, 1.2e5);
-  b.compressor_pressure_pa = b.atmospheric_pressure_pa + mmhg_to_pa(r.number("bench.compressor_mmhg", 0.0, 5000.0));
-  b.balance_tank_volume_m3 = litre_to_m3(r.positive("bench.balance_tank_volume_l", 100.0));
-  b.lv = {litre_to_m3(r.positive("bench.lv_tank_volume_l", 100.0)), r.positive("bench.lv_tank_area_m2", 1.0)};
-  b.ao = {litre_to_m3(r.positive("bench.ao_tank_volume_l", 100.0)), r.positive("bench.ao_tank_area_m2", 1.0)};
-  b.la = {litre_to_m3(r.positive("bench.la_tank_volume_l", 100.0)), r.positive("bench.la_tank_area_m2", 1.0)};
+  using F = config::Field;
+  b.temperature_k = r.field(F::bench_temperature_k);
+  b.gas_constant_j_per_kg_k = r.field(F::bench_gas_constant_j_per_kg_k);
+  b.liquid_density_kg_per_m3 = r.field(F::bench_liquid_density_kg_per_m3);
+  b.gravity_m_per_s2 = r.field(F::bench_gravity_m_per_s2);
+  b.atmospheric_pressure_pa = r.field(F::bench_atmospheric_pressure_pa);
+  b.compressor_pressure_pa = b.atmospheric_pressure_pa + mmhg_to_pa(r.field(F::bench_compressor_pressure_pa));
+  b.balance_tank_volume_m3 = litre_to_m3(r.field(F::bench_balance_tank_volume_m3));
+  b.lv = {litre_to_m3(r.field(F::bench_lv_total_volume_m3)), r.field(F::bench_lv_cross_section_m2)};
+  b.ao = {litre_to_m3(r.field(F::bench_ao_total_volume_m3)), r.field(F::bench_ao_cross_section_m2)};
+  b.la = {litre_to_m3(r.field(F::bench_la_total_volume_m3)), r.field(F::bench_la_cross_section_m2)};
   b.mitral_resistance_pa_s_per_m3 = dyn_s_cm5_to_pa_s_m3(s.r_mitral_dyn_s_cm5);
   b.aortic_resistance_pa_s_per_m3 = dyn_s_cm5_to_pa_s_m3(s.r_ao_dyn_s_cm5);
   b.systemic_resistance_pa_s_per_m3 = dyn_s_cm5_to_pa_s_m3(s.r_sys_dyn_s_cm5);
@@ -739,45 +815,20 @@ Scenario scenario_from_document(const json& document) {
     v.characteristic_fraction.push_back(row);
   }
 
-  auto& c = s.control;
-  c.fbl_a_volume = r.number("fbl.a_volume", 0.0, 0.999);
-  c.fbl_a_pressure = r.number("fbl.a_pressure", 0.0, 0.999);
-  c.fbl_a_p1 = r.number("fbl.a_p1", 0.0, 0.999);
-  c.paper_sign_printed = r.choice("paper.sign", {"printed", "corrected"}) == "printed";
-  c.paper_a_e_lv = r.number("paper.a_e_lv", -0.999, 0.999);
-  c.paper_a_e_p1 = r.number("paper.a_e_p1", -0.999, 0.999);
+  sn.model_error_mmhg = r.number("ekf.model_error_mmhg", 0.0, 100.0);
 
-  auto& e = s.ekf;
-  e.gas_flow_relative = r.number("ekf.gas_flow_relative", 0.0, 10.0);
-  e.gas_flow_floor_kg_per_s = r.number("ekf.gas_flow_floor_kg_per_s", 0.0, 1.0);
-  e.liquid_flow_ml_per_s = r.number("ekf.liquid_flow_ml_per_s", 0.0, 1.0e5);
-  e.gas_mass_drift_kg_per_s = r.positive("ekf.gas_mass_drift_kg_per_s", 1.0);
-  e.prior_liquid_sigma_ml = r.positive("ekf.prior_liquid_sigma_ml", 1.0e4);
-  e.innovation_gate_sigma = r.number("ekf.innovation_gate_sigma", 1.0, 1.0e6);
-  e.model_error_mmhg = r.number("ekf.model_error_mmhg", 0.0, 100.0);
-  e.path_conductance_prior_sigma = r.number("ekf.path_conductance_prior_sigma", 0.0, 10.0);
-  e.path_conductance_walk_per_sqrt_s = r.number("ekf.path_conductance_walk_per_sqrt_s", 0.0, 10.0);
-  e.path_conductance_min = r.number("ekf.path_conductance_min", 1.0e-3, 1.0);
-  e.path_conductance_max = r.number("ekf.path_conductance_max", 1.0, 1.0e3);
-
-  auto& sf = s.safety;
-  sf.max_tank_mmhg = r.positive("safety.max_tank_mmhg", 5000.0);
-  sf.max_balance_mmhg = r.positive("safety.max_balance_mmhg", 5000.0);
-  sf.min_lv_volume_ml = r.number("safety.min_lv_volume_ml", 0.0, 1.0e5);
-  sf.max_lv_volume_ml = r.positive("safety.max_lv_volume_ml", 1.0e5);
-  sf.max_missing_steps = static_cast<int>(r.integer("safety.max_missing_steps", 0, 65534));
-  sf.max_rejected_steps = static_cast<int>(r.integer("safety.max_rejected_steps", 0, 65534));
   // The overpressure check reads the sensors; a limit at or above the top of
   // their range could never trip (the channel would sit at its rail first).
-  for (const auto& [key, limit] : {std::pair{"safety.max_tank_mmhg", sf.max_tank_mmhg},
-                                   std::pair{"safety.max_balance_mmhg", sf.max_balance_mmhg}}) {
+  for (const auto field : {F::safety_max_tank_gauge_pa, F::safety_max_balance_gauge_pa}) {
+    const char* key = config::spec(field).key;
+    const double limit = r.field(field);
     if (!(limit < sn.range_max_mmhg)) {
       throw ConfigError(key, std::string("key '") + key + "' = " + format_number(limit) +
                                  " mmHg must be below sensors.range_max_mmhg = " +
                                  format_number(sn.range_max_mmhg) + ", or the sensors cannot see it");
     }
   }
-  if (!(sf.min_lv_volume_ml < s.v_ref_min_ml && s.v_ref_max_ml < sf.max_lv_volume_ml)) {
+  if (!(r.field(F::safety_min_lv_volume_m3) < s.v_ref_min_ml && s.v_ref_max_ml < r.field(F::safety_max_lv_volume_m3))) {
     throw ConfigError("safety.min_lv_volume_ml", "V_ref range [v_ref_min_ml, v_ref_max_ml] must lie inside "
                                                  "[safety.min_lv_volume_ml, safety.max_lv_volume_ml]");
   }
@@ -797,6 +848,7 @@ Scenario scenario_from_document(const json& document) {
     throw ConfigError("v_ref_max_ml", "key 'v_ref_max_ml' = " + format_number(s.v_ref_max_ml) +
                                           " ml does not fit the LV tank");
   }
+  if (s.drive == DriveKind::closed_loop) check_as_a_board_would(s);
   return s;
 }
 

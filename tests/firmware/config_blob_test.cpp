@@ -31,23 +31,25 @@ std::uint32_t le32(const Blob& b, std::size_t at) {
 TEST(ConfigBlob, HeaderPayloadAndCrcAreWhereTheFormatSays) {
   const config::Config c = pv_config();
   const Blob blob = encode_blob(c);
-  ASSERT_EQ(blob.size(), 743u);
-  EXPECT_EQ(config::kPayloadSize, 733u);
+  ASSERT_EQ(blob.size(), 747u);
+  EXPECT_EQ(config::kPayloadSize, 737u);
   EXPECT_EQ(std::string(blob.begin(), blob.begin() + 4), "HMCG") << "magic, little-endian";
-  EXPECT_EQ(le16(blob, 4), 2u) << "format version";
-  EXPECT_EQ(le16(blob, 6), 743u) << "blob_length counts the whole blob";
+  EXPECT_EQ(le16(blob, 4), 3u) << "format version";
+  EXPECT_EQ(le16(blob, 6), 747u) << "blob_length counts the whole blob";
   EXPECT_EQ(le32(blob, 8), std::bit_cast<std::uint32_t>(c.bench.gas_constant_j_per_kg_k)) << "first payload field";
-  EXPECT_EQ(le16(blob, 8 + 733 - 4), c.safety.max_missing_steps) << "the u16 before the last";
-  EXPECT_EQ(le16(blob, 8 + 733 - 2), c.safety.max_rejected_steps) << "last payload field";
-  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(741));
-  EXPECT_EQ(le16(blob, 741), crc) << "CRC-16 of everything before it, little-endian";
+  EXPECT_EQ(le16(blob, 8 + 733 - 4), c.safety.max_missing_steps) << "format 2's u16 before its last";
+  EXPECT_EQ(le16(blob, 8 + 733 - 2), c.safety.max_rejected_steps) << "format 2's last payload field";
+  EXPECT_EQ(le32(blob, 8 + 733), std::bit_cast<std::uint32_t>(c.ekf.disagreement_gate_factor))
+      << "format 3's field follows format 2's payload";
+  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(745));
+  EXPECT_EQ(le16(blob, 745), crc) << "CRC-16 of everything before it, little-endian";
 }
 
 TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
   const config::Config c = pv_config();
   const Blob original = encode_blob_unchecked(c);
   const auto fields = flatten(c);
-  ASSERT_EQ(fields.size(), 192u) << "scalars of ControlConfig<float>, arrays element by element";
+  ASSERT_EQ(fields.size(), 193u) << "scalars of ControlConfig<float>, arrays element by element";
 
   // Change one scalar at a time: exactly its own bytes change, and each
   // field's bytes come after the previous field's.
@@ -56,7 +58,7 @@ TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
     config::Config changed = c;
     std::size_t position = 0;
     std::size_t wire_size = 0;
-    config::visit_fields(changed, [&](Field, std::uint8_t, auto& value) {
+    config::visit_fields([&](Field, std::uint8_t, auto& value) {
       if (position++ != target) return;
       using V = std::remove_cvref_t<decltype(value)>;
       if constexpr (std::is_same_v<V, float>) {
@@ -69,7 +71,7 @@ TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
         value = static_cast<V>(static_cast<std::uint32_t>(value) ^ 0x81u);  // one byte on the wire
         wire_size = 1;
       }
-    });
+    }, changed);
     const Blob blob = encode_blob_unchecked(changed);
     std::size_t first = blob.size(), last = 0;
     for (std::size_t i = config::kBlobHeaderSize; i < config::kBlobSize - config::kBlobCrcSize; ++i) {
@@ -94,7 +96,7 @@ TEST(ConfigBlob, RoundTripIsBitExact) {
   ASSERT_TRUE(result.ok()) << describe(result.error);
   EXPECT_TRUE(same_bits(decoded, original));
   EXPECT_EQ(encode_blob(decoded), blob);
-  EXPECT_EQ(result.crc, le16(blob, 741));
+  EXPECT_EQ(result.crc, le16(blob, 745));
 }
 
 TEST(ConfigBlob, RoundTripKeepsAwkwardButValidFloatsBitForBit) {
@@ -143,15 +145,16 @@ TEST(ConfigBlob, HeaderProblemsAreNamedInCheckOrder) {
     return decode_error_of(b);
   };
   EXPECT_EQ(with([](Blob& b) { b.resize(7); }).error, BlobError::too_short);
-  EXPECT_EQ(with([](Blob& b) { b.resize(742); }).error, BlobError::too_short);
+  EXPECT_EQ(with([](Blob& b) { b.resize(746); }).error, BlobError::too_short);
   EXPECT_EQ(with([](Blob& b) { b[0] = 'X'; }).error, BlobError::bad_magic);
   EXPECT_EQ(with([](Blob& b) { std::fill(b.begin(), b.end(), 0xFF); }).error, BlobError::bad_magic)
       << "erased flash";
-  EXPECT_EQ(with([](Blob& b) { b[4] = 1; }).error, BlobError::unsupported_format_version) << "the previous format";
-  EXPECT_EQ(with([](Blob& b) { b[4] = 3; }).error, BlobError::unsupported_format_version);
+  EXPECT_EQ(with([](Blob& b) { b[4] = 1; }).error, BlobError::unsupported_format_version) << "older than read";
+  EXPECT_EQ(with([](Blob& b) { b[4] = 4; }).error, BlobError::unsupported_format_version) << "newer than this board";
+  EXPECT_EQ(with([](Blob& b) { b[4] = 2; }).error, BlobError::bad_length) << "format 2 is read, at its own length";
   EXPECT_EQ(with([](Blob& b) { b[6] = static_cast<std::uint8_t>(b[6] + 1); }).error, BlobError::bad_length);
   EXPECT_EQ(with([](Blob& b) { b[100] ^= 0x10; }).error, BlobError::crc_mismatch);
-  EXPECT_EQ(with([](Blob& b) { b[741] ^= 0x01; }).error, BlobError::crc_mismatch);
+  EXPECT_EQ(with([](Blob& b) { b[745] ^= 0x01; }).error, BlobError::crc_mismatch);
   EXPECT_TRUE(with([](Blob& b) { b.push_back(0xAA); }).ok()) << "trailing bytes (rest of a flash slot) are ignored";
   for (const auto& e : {with([](Blob& b) { b[0] = 'X'; }), with([](Blob& b) { b[100] ^= 0x10; })}) {
     EXPECT_EQ(e.field, Field::none) << "header problems name no field";

@@ -77,14 +77,14 @@ struct FieldValue {
 
 inline std::vector<FieldValue> flatten(const config::Config& c) {
   std::vector<FieldValue> values;
-  config::visit_fields(c, [&](config::Field field, std::uint8_t index, const auto& value) {
+  config::visit_fields([&](config::Field field, std::uint8_t index, const auto& value) {
     using V = std::remove_cvref_t<decltype(value)>;
     if constexpr (std::is_same_v<V, float>) {
       values.push_back({field, index, std::bit_cast<std::uint32_t>(value), true});
     } else {
       values.push_back({field, index, static_cast<std::uint32_t>(value), false});
     }
-  });
+  }, c);
   return values;
 }
 

@@ -226,7 +226,7 @@ TEST(ConfigUpload, ValidBlobIsAppliedWhileStoppedAndAckedWithItsCrc) {
   (void)rig.take_sent();
   const Blob blob = encode_blob(pv_config({"heart_rate_bpm=80", "fbl.a_volume=0.85"}));
   const auto acks = rig.upload(blob);
-  ASSERT_EQ(acks.size(), 17u) << "743 bytes in chunks of 45";
+  ASSERT_EQ(acks.size(), 17u) << "747 bytes in chunks of 45";
   for (std::size_t i = 0; i + 1 < acks.size(); ++i) {
     EXPECT_EQ(acks[i].result, ConfigResult::chunk_stored) << "chunk " << i;
     EXPECT_EQ(acks[i].next_offset, (i + 1) * telemetry::kConfigChunkDataSize);
@@ -354,7 +354,7 @@ TEST(ConfigUpload, ChunksOfTheWrongSizeAreRefused) {
   EXPECT_EQ(rig.send_chunk(too_long)->result, ConfigResult::rejected_bad_length);
   telemetry::ConfigChunk overrun = CoreRig::chunk_of(blob, 720);
   overrun.offset = 720;
-  overrun.length = 24;  // 720 + 24 > 743
+  overrun.length = 28;  // 720 + 28 > 747
   EXPECT_EQ(rig.send_chunk(overrun)->result, ConfigResult::rejected_bad_length);
   EXPECT_EQ(rig.app.counters().config_chunks_received, 4u);
 }

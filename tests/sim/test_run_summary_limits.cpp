@@ -175,11 +175,11 @@ TEST(RunSummaryLimits, EveryNewKeyTakesBothEndsOfItsRange) {
       {"plant.valve_map_error_percent", -50, 100,
        [](const sim::Scenario& s) { return s.plant_mismatch.valve_map_error_percent; }},
       {"ekf.path_conductance_prior_sigma", 0, 10,
-       [](const sim::Scenario& s) { return s.ekf.path_conductance_prior_sigma; }},
+       [](const sim::Scenario& s) { return s.tuning.ekf.path_conductance_prior_sigma; }},
       {"ekf.path_conductance_walk_per_sqrt_s", 0, 10,
-       [](const sim::Scenario& s) { return s.ekf.path_conductance_walk_per_sqrt_s; }},
-      {"ekf.path_conductance_min", 1e-3, 1, [](const sim::Scenario& s) { return s.ekf.path_conductance_min; }},
-      {"ekf.path_conductance_max", 1, 1e3, [](const sim::Scenario& s) { return s.ekf.path_conductance_max; }},
+       [](const sim::Scenario& s) { return s.tuning.ekf.path_conductance_walk_per_sqrt_s; }},
+      {"ekf.path_conductance_min", 1e-3, 1, [](const sim::Scenario& s) { return s.tuning.ekf.path_conductance_min; }},
+      {"ekf.path_conductance_max", 1, 1e3, [](const sim::Scenario& s) { return s.tuning.ekf.path_conductance_max; }},
   };
   for (const auto& k : keys) {
     for (const double value : {k.low, k.high}) {

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 
+#include "hmcl/control/control_config.hpp"
 #include "hmcl/control/fbl_controller.hpp"
 #include "hmcl/control/paper_controller.hpp"
 #include "hmcl/control/reference_generator.hpp"
@@ -22,32 +23,6 @@
 #include "hmcl/units.hpp"
 
 namespace hmcl::control {
-
-enum class ControllerKind : std::uint8_t { fbl, paper };
-
-template <typename T>
-struct ControlConfig {
-  model::BenchParameters<T> bench{};
-  T control_period_s{};
-  io::SensorCalibration<T> sensors{};
-  std::array<T, layout::kPressureChannelCount> sensor_sigma_pa{};  // measurement noise the EKF assumes
-  io::ValveCharacteristic<T> valve_characteristic{};
-  std::array<io::ValveDrive<T>, layout::kGasValveCount> valves{};
-  model::GasConductances<T> cushion_conductances = model::GasConductances<T>::Zero();  // g4..g7 held
-  estimation::EkfTuning<T> ekf{};
-  ReferenceSettings<T> reference{};  // at start; commands change it
-  T p1_ref_gauge_pa{};
-  ControllerKind controller = ControllerKind::fbl;
-  FblGains<T> fbl{};
-  PaperGains<T> paper{};
-  safety::SafetyLimits<T> safety{};
-
-  model::GasConductances<T> max_conductances() const {
-    model::GasConductances<T> g;
-    for (int i = 0; i < layout::kGasValveCount; ++i) g[i] = valves[i].max_conductance_kg_per_pa_s;
-    return g;
-  }
-};
 
 // An authority limit binds when the loop's own valve is saturated and the
 // volume error has grown past the 1 ml tracking budget (docs/control.md §8).

@@ -51,6 +51,9 @@ struct EkfTuning {
   T path_conductance_walk_per_sqrt_s{};
   T path_conductance_min{};
   T path_conductance_max{};
+  // In a model disagreement the gate widens by this factor instead of
+  // rejecting: a reading this far off is still a sensor's fault.
+  T disagreement_gate_factor = T(3);
 };
 
 // Filter state beyond the bench's seven: the three path conductance scales.
@@ -66,10 +69,6 @@ struct SampleVerdict {
   std::uint8_t outside_gate_mask = 0;  // channels beyond the gate at the prior
   bool model_disagreement = false;     // two or more finite tank innovations beyond it: the model, not a sensor
 };
-
-// In a model disagreement the gate widens by this factor instead of
-// rejecting: a reading this far off is still a sensor's fault.
-inline constexpr int kDisagreementGateFactor = 3;
 
 struct FuseResult {
   bool accepted = false;
@@ -232,7 +231,7 @@ class Ekf {
   // or more at once is the model disagreeing with the bench — a clamp turned
   // on a tube, a valve that lags its command: the path conductance scales
   // get back their prior variance so that they can move, and the sample is
-  // fused with the gate widened kDisagreementGateFactor times. Only finite
+  // fused with the gate widened tuning.disagreement_gate_factor times. Only finite
   // innovations of the tanks' six channels count (P1 lies on no liquid
   // path). A bench change is learned within a few samples; the supervisor
   // latches a disagreement that persists (docs/control.md §6).
@@ -270,7 +269,7 @@ class Ekf {
     }
     verdict.model_disagreement = outside >= 2;
     if (verdict.model_disagreement) release_parameters(tuning);
-    const T gate = verdict.model_disagreement ? T(kDisagreementGateFactor) * gate_sigma : gate_sigma;
+    const T gate = verdict.model_disagreement ? tuning.disagreement_gate_factor * gate_sigma : gate_sigma;
     for (int ch = 0; ch < kPressureChannelCount; ++ch) {
       if (!((usable_mask >> ch) & 1u)) continue;
       MeasurementRow row = rows[ch];

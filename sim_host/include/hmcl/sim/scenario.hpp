@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hmcl/control/control_config.hpp"
 #include "hmcl/model/bench_model.hpp"
 #include "hmcl/sim/bench_plant.hpp"
 
@@ -29,13 +30,7 @@ class ConfigError : public std::runtime_error {
 };
 
 enum class DriveKind { closed_loop, open_loop };
-enum class ControllerKind { fbl, paper };
 enum class CoreScalar { float32, float64 };
-
-struct ReferenceSettings {
-  double ejection_s_per_sqrt_s = 0.0;    // ejection lasts this × √(T / 1 s)
-  double fill_fraction_of_diastole = 0.0;
-};
 
 struct InitialConditions {
   double p1_mmhg = 0.0;
@@ -50,6 +45,9 @@ struct SensorSettings {
   int adc_bits = 12;
   double range_min_mmhg = 0.0;
   double range_max_mmhg = 0.0;
+  // ekf.model_error_mmhg: the discrete model's one-step prediction error as a
+  // sensor sees it; the EKF assumes it on top of the sensor's noise.
+  double model_error_mmhg = 0.0;
 };
 
 struct OpenLoopSettings {
@@ -67,12 +65,6 @@ struct ValveSettings {
   std::vector<std::vector<double>> characteristic_fraction;  // [pressure][current]
 };
 
-struct ControllerSettings {
-  double fbl_a_volume = 0.0, fbl_a_pressure = 0.0, fbl_a_p1 = 0.0;
-  bool paper_sign_printed = true;
-  double paper_a_e_lv = 0.0, paper_a_e_p1 = 0.0;
-};
-
 // How the simulated bench differs from what the controller is configured
 // with (the controller is not told): its path resistances are these factors
 // times the configured ones from the start, and its gas valves pass this much
@@ -80,25 +72,6 @@ struct ControllerSettings {
 struct PlantMismatch {
   double r_ao_factor = 1.0, r_sys_factor = 1.0, r_mitral_factor = 1.0;
   double valve_map_error_percent = 0.0;
-};
-
-struct EkfSettings {
-  double gas_flow_relative = 0.0;
-  double gas_flow_floor_kg_per_s = 0.0;
-  double liquid_flow_ml_per_s = 0.0;
-  double gas_mass_drift_kg_per_s = 0.0;
-  double prior_liquid_sigma_ml = 0.0;
-  double innovation_gate_sigma = 0.0;
-  double model_error_mmhg = 0.0;  // one-step prediction error of the discrete model, as seen by a sensor
-  double path_conductance_prior_sigma = 0.0;       // relative, at start and after a model disagreement
-  double path_conductance_walk_per_sqrt_s = 0.0;   // relative random walk
-  double path_conductance_min = 0.0, path_conductance_max = 0.0;  // bounds of R_configured / R_estimated
-};
-
-struct SafetySettings {
-  double max_tank_mmhg = 0.0, max_balance_mmhg = 0.0;
-  double min_lv_volume_ml = 0.0, max_lv_volume_ml = 0.0;
-  int max_missing_steps = 0, max_rejected_steps = 0;
 };
 
 // Something that happens during a run at a given time: a plant resistance
@@ -118,7 +91,6 @@ struct Scenario {
   std::string name;
   std::string description;
   DriveKind drive = DriveKind::closed_loop;
-  ControllerKind controller = ControllerKind::fbl;
   double duration_s = 0.0;
   double control_period_s = 0.0;
   std::uint64_t seed = 0;
@@ -130,7 +102,6 @@ struct Scenario {
   double r_ao_dyn_s_cm5 = 0.0;
   double r_sys_dyn_s_cm5 = 0.0;
   double r_mitral_dyn_s_cm5 = 0.0;
-  ReferenceSettings reference;
   model::BenchParameters<double> bench;  // SI, with the three resistances
   InitialConditions initial;
   model::GasConductances<double> g_max = model::GasConductances<double>::Zero();
@@ -140,9 +111,10 @@ struct Scenario {
   OpenLoopSettings open_loop;
   CoreScalar core_scalar = CoreScalar::float64;
   ValveSettings valves;
-  ControllerSettings control;
-  EkfSettings ekf;
-  SafetySettings safety;
+  // The controller's fields the simulator only hands on (the field table's
+  // kForwarded rows: estimator tuning, reference shape, control law and
+  // gains, safety limits), in SI; control_config() copies them.
+  control::ControlConfig<double> tuning;
   std::vector<double> sweep_heart_rates_bpm;
   std::vector<ScenarioEvent> events;  // in time order
   nlohmann::json document;  // the merged, validated document

@@ -19,7 +19,7 @@
 #include <string_view>
 
 #include "hmcl/boards/stm32f746g_disco/board.hpp"
-#include "hmcl/config/control_config_blob.hpp"
+#include "hmcl/config/board_constraints.hpp"
 #include "hmcl/hal/bench_channels.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/mps2/memory_map.hpp"

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "hmcl/config/control_config_blob.hpp"
+#include "hmcl/config/board_constraints.hpp"
 #include "hmcl/hal/bench_channels.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/stm32f7/adc.hpp"
@@ -200,8 +200,7 @@ static_assert(kConfigConstraints.adc_full_scale_counts == 4095 && kSensorFullSca
 // them needs no driver; writing them (erase, program, verify) is not
 // implemented yet, so on a fresh board both read as erased and the built-in
 // default is used (kConfigFallback).
-inline constexpr std::size_t kConfigSlotSectorBytes = 256 * 1024;
-static_assert(config::kSlotSize <= kConfigSlotSectorBytes);
+inline constexpr std::size_t kConfigSlotSectorBytes = 256 * 1024;  // firmware/main.cpp checks a slot fits
 
 // ---------------------------------------------------------------- serial link
 // USART1 TX PA9 / RX PB7 go to the ST-LINK/V2-1, which presents them as a USB

@@ -1,0 +1,148 @@
+// Whether a configuration may run, judged the same on the board (every
+// upload, every boot) and in hmcl-sim (every scenario): each float finite,
+// each field in its range from the field table, then the relations between
+// fields and the valve characteristic's grid rules below. The first
+// violation is reported; field ranges come before relations.
+#pragma once
+
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+
+#include "hmcl/config/blob_error.hpp"
+#include "hmcl/config/visit_fields.hpp"
+
+namespace hmcl::config {
+
+namespace detail {
+
+struct Check {
+  DecodeError first{};
+  constexpr bool failed() const noexcept { return !first.ok(); }
+  // Records `error` at (field, index) unless `ok` or an earlier check failed.
+  [[gnu::noinline]] constexpr void require(bool ok, BlobError error, Field field, std::size_t index = 0) noexcept {
+    if (!ok && first.ok()) first = {error, field, static_cast<std::uint8_t>(index)};
+  }
+};
+
+constexpr bool is_finite(float value) noexcept {
+  const std::uint32_t bits = std::bit_cast<std::uint32_t>(value);
+  return (bits & 0x7F80'0000u) != 0x7F80'0000u;
+}
+
+constexpr bool is_positive_zero(float value) noexcept { return std::bit_cast<std::uint32_t>(value) == 0; }
+
+template <class V>
+constexpr auto numeric(V value) noexcept {
+  if constexpr (std::is_enum_v<V>) {
+    return static_cast<std::underlying_type_t<V>>(value);
+  } else {
+    return value;
+  }
+}
+
+// The grid rules of io::ValveCharacteristic: counts within the arrays, grids
+// rising strictly, the current grid from 0 mA, fractions in [0, 1], zero at
+// 0 mA (a closed valve does not leak), never falling with current (so the
+// map inverts), some flow at full current, and every unused entry +0.
+constexpr void check_valve_characteristic(const io::ValveCharacteristic<float>& map, Check& check) noexcept {
+  using BE = BlobError;
+  const auto currents = static_cast<std::size_t>(map.current_points);
+  const auto pressures = static_cast<std::size_t>(map.pressure_points);
+  for (std::size_t i = 0; i < map.current_ma.size(); ++i) {
+    if (i >= currents) {
+      check.require(is_positive_zero(map.current_ma[i]), BE::unused_entry_not_zero,
+                    Field::valve_characteristic_current_ma, i);
+    } else if (i == 0) {
+      check.require(map.current_ma[0] == 0.0f, BE::out_of_range, Field::valve_characteristic_current_ma, 0);
+    } else {
+      check.require(map.current_ma[i] > map.current_ma[i - 1], BE::not_ascending,
+                    Field::valve_characteristic_current_ma, i);
+    }
+  }
+  for (std::size_t p = 0; p < map.pressure_diff_pa.size(); ++p) {
+    if (p >= pressures) {
+      check.require(is_positive_zero(map.pressure_diff_pa[p]), BE::unused_entry_not_zero,
+                    Field::valve_characteristic_pressure_diff_pa, p);
+    } else if (p == 0) {
+      check.require(map.pressure_diff_pa[0] >= 0.0f, BE::out_of_range, Field::valve_characteristic_pressure_diff_pa,
+                    0);
+    } else {
+      check.require(map.pressure_diff_pa[p] > map.pressure_diff_pa[p - 1], BE::not_ascending,
+                    Field::valve_characteristic_pressure_diff_pa, p);
+    }
+  }
+  for (std::size_t p = 0; p < map.fraction.size(); ++p) {
+    for (std::size_t i = 0; i < map.fraction[p].size(); ++i) {
+      const float f = map.fraction[p][i];
+      const std::size_t index = p * io::kMaxCurrentPoints + i;
+      if (p >= pressures || i >= currents) {
+        check.require(is_positive_zero(f), BE::unused_entry_not_zero, Field::valve_characteristic_fraction, index);
+      } else if (i == 0) {
+        check.require(f == 0.0f, BE::out_of_range, Field::valve_characteristic_fraction, index);
+      } else {
+        check.require(f >= 0.0f && f <= 1.0f, BE::out_of_range, Field::valve_characteristic_fraction, index);
+        check.require(f >= map.fraction[p][i - 1], BE::not_ascending, Field::valve_characteristic_fraction, index);
+        if (i + 1 == currents) {  // a valve that never opens cannot be inverted
+          check.require(f > 0.0f, BE::out_of_range, Field::valve_characteristic_fraction, index);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace detail
+
+[[nodiscard, gnu::cold]] inline DecodeError validate(const Config& c) noexcept {
+  using BE = BlobError;
+  detail::Check check;
+
+  // Every float finite, first of all: the range checks assume it.
+  visit_fields(
+      [&](Field field, std::uint8_t index, const auto& value) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(value)>, float>) {
+          check.require(detail::is_finite(value), BE::not_finite, field, index);
+        }
+      },
+      c);
+  if (check.failed()) return check.first;
+  visit_fields(
+      [&](Field field, std::uint8_t index, const auto& value) {
+        check.require(si_range(field).contains(detail::numeric(value)), BE::out_of_range, field, index);
+      },
+      c);
+  if (check.failed()) return check.first;
+
+  detail::check_valve_characteristic(c.valve_characteristic, check);
+
+  // Relations between fields.
+  const auto& b = c.bench;
+  const float compressor_gauge_pa = b.compressor_pressure_pa - b.atmospheric_pressure_pa;
+  check.require(compressor_gauge_pa > 0.0f && compressor_gauge_pa <= si_range(Field::bench_compressor_pressure_pa).hi,
+                BE::out_of_range, Field::bench_compressor_pressure_pa);
+  for (std::size_t v = 0; v < c.valves.size(); ++v) {
+    check.require(c.cushion_conductances(static_cast<int>(v)) <= c.valves[v].max_conductance_kg_per_pa_s,
+                  BE::out_of_range, Field::cushion_conductances, v);
+  }
+  const std::array<float, 3> tank_volumes{b.lv.total_volume_m3, b.ao.total_volume_m3, b.la.total_volume_m3};
+  for (std::size_t i = 0; i < c.ekf.prior_liquid_m3.size(); ++i) {
+    check.require(c.ekf.prior_liquid_m3[i] < tank_volumes[i], BE::out_of_range, Field::ekf_prior_liquid_m3, i);
+  }
+  const auto& r = c.reference;
+  const auto& s = c.safety;
+  check.require(r.v_max_m3 < s.max_lv_volume_m3 && r.v_max_m3 < b.lv.total_volume_m3, BE::out_of_range,
+                Field::reference_v_max_m3);
+  check.require(r.v_min_m3 > s.min_lv_volume_m3 && r.v_min_m3 < r.v_max_m3, BE::out_of_range,
+                Field::reference_v_min_m3);
+  check.require(c.p1_ref_gauge_pa < s.max_balance_gauge_pa &&
+                    c.p1_ref_gauge_pa + b.atmospheric_pressure_pa < b.compressor_pressure_pa,
+                BE::out_of_range, Field::p1_ref_gauge_pa);
+  check.require(s.max_lv_volume_m3 > s.min_lv_volume_m3 && s.max_lv_volume_m3 <= b.lv.total_volume_m3,
+                BE::out_of_range, Field::safety_max_lv_volume_m3);
+  return check.first;
+}
+
+}  // namespace hmcl::config
