@@ -16,11 +16,15 @@
 // The valves stay in the safe state from reset until a start command is
 // accepted, and go back to it on stop or when the controller reports a fault.
 //
-// Configuration upload (controllers that AcceptsConfigBlob): ConfigChunk
-// frames carry a config blob in order; each is answered by a ConfigAck. A
-// complete blob is decoded and checked against the board, and only while
-// stopped; a valid one replaces the configuration and resets the controller,
-// an invalid one is refused with its named error and the old one stays.
+// The pieces it composes, one concern each: TickPacing (tick_pacing.hpp),
+// OutgoingFrames, the batch and its queue of reliable frames
+// (outgoing_frames.hpp), TelemetryReport (telemetry_report.hpp) and
+// ConfigUpload (config_upload.hpp). Whether a run is on is the controller's
+// own state (Controller::running).
+//
+// Configuration upload (controllers that AcceptsConfigBlob, config_upload.hpp):
+// a valid blob, taken only while stopped, replaces the configuration and
+// resets the controller; an invalid one is refused and the old one stays.
 //
 // Without any valid configuration the application is locked in the safe
 // state (lock_in_safe_state): the controller never runs, start is refused,
@@ -41,9 +45,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <type_traits>
+#include <utility>
 
+#include "firmware/config_upload.hpp"
 #include "firmware/controller.hpp"
+#include "firmware/outgoing_frames.hpp"
+#include "firmware/telemetry_report.hpp"
+#include "firmware/tick_pacing.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/hal/bench_channels.hpp"
 #include "hmcl/hal/control_tick.hpp"
@@ -56,7 +64,6 @@
 #include "hmcl/io/sensor_sample.hpp"
 #include "hmcl/telemetry/frames.hpp"
 #include "hmcl/telemetry/stream_decoder.hpp"
-#include "hmcl/units.hpp"
 
 namespace hmcl::firmware {
 
@@ -110,14 +117,9 @@ class Application {
     const Cycles& cycles;
   };
 
-  static constexpr std::size_t kAckQueueCapacity = 4;
+  static constexpr std::size_t kAckQueueCapacity = OutgoingFrames::kAckQueueCapacity;
   static constexpr std::size_t kMaxReceiveBytesPerTick = 256;  // bounds the time spent decoding
-  // Largest batch one tick can produce; the link must accept frames this big.
-  static constexpr std::size_t kMaxBatchSize =
-      telemetry::kFrameSizeOf<telemetry::Hello> + telemetry::kFrameSizeOf<telemetry::FaultRecord> +
-      kAckQueueCapacity * telemetry::kFrameSizeOf<telemetry::CommandAck> +
-      telemetry::kFrameSizeOf<telemetry::ConfigAck> + telemetry::kFrameSizeOf<telemetry::ValveCommand> +
-      telemetry::kFrameSizeOf<telemetry::Telemetry>;
+  static constexpr std::size_t kMaxBatchSize = OutgoingFrames::kMaxBatchSize;
   static constexpr bool kAcceptsConfigUploads = AcceptsConfigBlob<Ctl>;
 
   Application(const Hardware& hardware, const typename Ctl::Config& controller_config,
@@ -126,8 +128,10 @@ class Application {
 
   // Before begin(): the configuration to run with instead of the one given to
   // the constructor, its CRC (Hello, ConfigAck) and its status bits (e.g.
-  // kConfigFallback). See boot_configuration.hpp.
-  void use_configuration(const typename Ctl::Config& controller_config, std::uint16_t config_crc,
+  // kConfigFallback). See boot_configuration.hpp. An applied upload comes
+  // here too; not inlined there, so the image holds one copy of the
+  // configuration's assignment, not two.
+  [[gnu::noinline]] void use_configuration(const typename Ctl::Config& controller_config, std::uint16_t config_crc,
                          std::uint16_t config_status_bits) {
     controller_config_ = controller_config;
     config_.config_crc = config_crc;
@@ -139,9 +143,8 @@ class Application {
   void begin() {
     hw_.valves.enter_safe_state();
     Ctl::reset(state_, controller_config_);
-    running_ = false;
-    hello_pending_ = true;
-    last_tick_ = hw_.tick.count();
+    frames_.queue_hello();
+    pacing_.start(hw_.tick);
     // A receiver that joined mid-stream, or holds stale bytes from before the
     // reset (a host that opened the port first, a glitch while the pins were
     // set up), is in step after a delimiter, so the Hello arrives whole.
@@ -150,10 +153,7 @@ class Application {
   }
 
   // A fault record from the previous run, sent (reliably) from the next tick on.
-  void report_fault(const telemetry::FaultRecord& record) {
-    fault_message_ = record;
-    fault_pending_ = true;
-  }
+  void report_fault(const telemetry::FaultRecord& record) { frames_.queue_fault_record(record); }
   void note_watchdog_reset() { sticky_status_ |= telemetry::status_bits::kWatchdogResetSeen; }
 
   // For good (until reset): the controller is no longer stepped, the valves
@@ -162,7 +162,6 @@ class Application {
   // For a board without a valid configuration (kNoValidConfigFaultCode).
   void lock_in_safe_state(std::uint16_t fault_code) {
     lockout_fault_code_ = fault_code == telemetry::kFaultCodeNone ? kNoValidConfigFaultCode : fault_code;
-    running_ = false;
     hw_.valves.enter_safe_state();
   }
   bool locked_in_safe_state() const { return lockout_fault_code_ != telemetry::kFaultCodeNone; }
@@ -172,10 +171,7 @@ class Application {
   // SensorSample; returns whether any period ran.
   bool poll() {
     if (config_.lockstep) return poll_lockstep();
-    const std::uint32_t tick_at_start = hw_.tick.count();
-    if (tick_at_start == last_tick_) return false;
-    counters_.missed_ticks += tick_at_start - last_tick_ - 1u;
-    last_tick_ = tick_at_start;
+    if (!pacing_.take(hw_.tick, counters_.missed_ticks)) return false;
 
     const std::uint32_t step_start = hw_.cycles.now();
     hal::PressureSample raw{};
@@ -184,12 +180,13 @@ class Application {
     sample.counts = raw.counts;
     sample.valid_mask = fresh ? raw.valid_mask : std::uint8_t{0};
     if (!fresh) ++counters_.stale_samples;
-    run_period(sample, step_start, next_sequence_, false);
+    const StepOutcome outcome = step(sample);
+    send_period_frames(sample, outcome, hw_.cycles.now() - step_start, nullptr);
 
     handle_received_bytes();
 
     ++counters_.iterations;
-    if (hw_.tick.count() == tick_at_start) {
+    if (pacing_.on_time(hw_.tick)) {
       hw_.watchdog.feed();
     } else {
       ++counters_.overruns;
@@ -198,8 +195,9 @@ class Application {
     return true;
   }
 
-  bool running() const { return running_; }
-  bool fault_report_pending() const { return fault_pending_; }
+  // A locked application never runs, whatever its controller was told before.
+  bool running() const { return !locked_in_safe_state() && Ctl::running(state_); }
+  bool fault_report_pending() const { return frames_.fault_record_pending(); }
   const ApplicationCounters& counters() const { return counters_; }
   const telemetry::StreamCounters& receive_counters() const { return decoder_.counters(); }
   const typename Ctl::State& controller_state() const { return state_; }
@@ -208,27 +206,52 @@ class Application {
   std::uint16_t config_status_bits() const { return config_.config_status_bits; }
 
  private:
-  // Steps 2-4 for one sample: controller, valves, this period's frames. The
-  // ValveCommand goes out with `valve_sequence` (the next of the target's
-  // own in ADC mode, the sample's in lockstep).
-  void run_period(const io::SensorSample& sample, std::uint32_t step_start, std::uint32_t valve_sequence,
-                  bool echoes_sample) {
-    const StepOutcome outcome = locked_in_safe_state() ? locked_step() : controller_step(sample);
-    const std::uint32_t step_cycles = hw_.cycles.now() - step_start;
+  using ControllerOutputs = decltype(Ctl::step(std::declval<typename Ctl::State&>(),
+                                               std::declval<const typename Ctl::Config&>(),
+                                               std::declval<const io::SensorSample&>()));
+
+  // What one iteration did to the valves, whoever decided it.
+  struct StepOutcome {
+    ControllerOutputs outputs{};  // the controller's, or the lockout's (no codes)
+    bool drive = false;           // the controller's codes went to the valves
+  };
+
+  // Step 4 for a period whose step (steps 2-3) took `step_cycles`. The
+  // ValveCommand goes out with the next of the target's own sequence numbers,
+  // or with `echoed_sequence` (lockstep: the sample's). Not inlined: both
+  // loops (tick, lockstep) call it, and one copy of it is enough.
+  [[gnu::noinline]] void send_period_frames(const io::SensorSample& sample, const StepOutcome& outcome, std::uint32_t step_cycles,
+                          const std::uint32_t* echoed_sequence) {
     counters_.step_cycles_last = step_cycles;
     counters_.step_cycles_max = std::max(counters_.step_cycles_max, step_cycles);
-    cycles_max_since_telemetry_ = std::max(cycles_max_since_telemetry_, step_cycles);
+    telemetry_.note_step_cycles(step_cycles);
 
     telemetry::ValveCommand valve_frame{};
-    valve_frame.dac_codes = outcome.drive ? outcome.dac_codes : hw_.valves.safe_codes();
+    const ControllerOutputs& outputs = outcome.outputs;
+    valve_frame.dac_codes = outcome.drive ? outputs.dac_codes : hw_.valves.safe_codes();
     // The conductances describe the codes sent: the controller's whenever the
     // valves got its codes (always while it drives; in the safe state when
     // its safe codes are the board's, as the core's are), otherwise unknown (0).
-    if (valve_frame.dac_codes == outcome.dac_codes) valve_frame.conductance = outcome.conductances;
-    valve_frame.status = status_word(outcome.status, outcome.drive);
-    valve_frame.fault_code = outcome.fault_code;
+    if (valve_frame.dac_codes == outputs.dac_codes) {
+      for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
+        valve_frame.conductance[v] = static_cast<float>(outputs.conductances[static_cast<int>(v)]);
+      }
+    }
+    valve_frame.status = status_word(outputs.status, outcome.drive);
+    valve_frame.fault_code = outputs.fault_code;
     valve_frame.step_cycles = step_cycles;
-    queue_batch(&valve_frame, valve_sequence, echoes_sample, sample);
+
+    OutgoingFrames::PeriodFrames period{};
+    period.valve_command = &valve_frame;
+    if (echoed_sequence != nullptr) {
+      period.echoes_sample = true;
+      period.sample_sequence = *echoed_sequence;
+    }
+    const bool telemetry_due = telemetry_.period_due(config_.telemetry_divider);
+    const telemetry::Telemetry telemetry_frame =
+        telemetry_due ? telemetry_message(sample, valve_frame.status) : telemetry::Telemetry{};
+    if (telemetry_due) period.telemetry = &telemetry_frame;
+    if (send(period) && telemetry_due) telemetry_.frame_sent();
   }
 
   bool poll_lockstep() {
@@ -236,7 +259,7 @@ class Application {
     handle_received_bytes();
     // Answers (and the Hello at boot) go out now: the host waits for them
     // before it sends anything else.
-    if (reliable_frames_pending()) queue_batch(nullptr, 0, false, io::SensorSample{});
+    if (frames_.reliable_frames_pending()) (void)send(OutgoingFrames::PeriodFrames{});
     return counters_.samples_received != periods_before;
   }
 
@@ -246,52 +269,39 @@ class Application {
     sample.counts = frame.counts;
     sample.valid_mask = frame.channel_valid_mask;
     ++counters_.samples_received;
-    run_period(sample, step_start, sequence, true);
+    const StepOutcome outcome = step(sample);
+    send_period_frames(sample, outcome, hw_.cycles.now() - step_start, &sequence);
     ++counters_.iterations;
     hw_.watchdog.feed();
   }
 
-  bool reliable_frames_pending() const {
-    return hello_pending_ || fault_pending_ || ack_count_ > 0 || config_ack_pending_;
+  // Steps 2-3: the controller, or the lockout, and the valves. Inlined: it
+  // runs inside the timed window, where a call would count as the step's.
+  [[gnu::always_inline]] StepOutcome step(const io::SensorSample& sample) {
+    return locked_in_safe_state() ? locked_step() : controller_step(sample);
   }
 
-  // What one iteration did to the valves, whoever decided it.
-  struct StepOutcome {
-    bool drive = false;  // the controller's codes went to the valves
-    hal::ValveCodes dac_codes{};
-    std::array<float, layout::kGasValveCount> conductances{};
-    std::uint16_t status = 0;
-    std::uint16_t fault_code = telemetry::kFaultCodeNone;
-  };
-
-  StepOutcome controller_step(const io::SensorSample& sample) {
-    const auto outputs = Ctl::step(state_, controller_config_, sample);
-    const bool controller_fault = outputs.fault_code != telemetry::kFaultCodeNone;
-    const bool controller_wants_safe_state =
-        controller_fault || (outputs.status & telemetry::status_bits::kSafeState) != 0;
-    if (controller_fault) running_ = false;  // a fault ends the run; a new start is needed
-    StepOutcome outcome{};
-    outcome.drive = running_ && !controller_wants_safe_state;
+  [[gnu::always_inline]] StepOutcome controller_step(const io::SensorSample& sample) {
+    StepOutcome outcome{Ctl::step(state_, controller_config_, sample)};
+    const ControllerOutputs& outputs = outcome.outputs;
+    const bool controller_wants_safe_state = outputs.fault_code != telemetry::kFaultCodeNone ||
+                                             (outputs.status & telemetry::status_bits::kSafeState) != 0;
+    // A fault has ended the controller's run by now; a new start is needed.
+    outcome.drive = Ctl::running(state_) && !controller_wants_safe_state;
     if (outcome.drive) {
       hw_.valves.write(outputs.dac_codes);
     } else {
       hw_.valves.enter_safe_state();
     }
-    outcome.dac_codes = outputs.dac_codes;
-    for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
-      outcome.conductances[v] = static_cast<float>(outputs.conductances[static_cast<int>(v)]);
-    }
-    outcome.status = outputs.status;
-    outcome.fault_code = outputs.fault_code;
     last_fault_code_ = outputs.fault_code;
     return outcome;
   }
 
-  StepOutcome locked_step() {
+  [[gnu::always_inline]] StepOutcome locked_step() {
     hw_.valves.enter_safe_state();
     StepOutcome outcome{};
-    outcome.status = telemetry::status_bits::kFaultLatched;
-    outcome.fault_code = lockout_fault_code_;
+    outcome.outputs.status = telemetry::status_bits::kFaultLatched;
+    outcome.outputs.fault_code = lockout_fault_code_;
     last_fault_code_ = lockout_fault_code_;
     return outcome;
   }
@@ -306,20 +316,8 @@ class Application {
   }
 
   telemetry::Telemetry telemetry_message(const io::SensorSample& sample, std::uint16_t status) const {
-    telemetry::Telemetry message{};
-    message.time_s = static_cast<float>(counters_.iterations) * config_.control_period_s;
-    auto gauge_mmhg = [&](layout::PressureChannel channel) {
-      const auto index = static_cast<int>(channel);
-      const float pa = config_.calibration.gauge_pa(index, sample.counts[static_cast<std::size_t>(index)]);
-      return units::pa_to_mmhg(pa);
-    };
-    message.p1_mmhg = gauge_mmhg(layout::kBalancePressure);
-    message.p_lv_mmhg = gauge_mmhg(layout::kLvPressure);
-    message.p_lv_gas_mmhg = gauge_mmhg(layout::kLvGasPressure);
-    message.p_ao_mmhg = gauge_mmhg(layout::kAoPressure);
-    message.p_la_mmhg = gauge_mmhg(layout::kLaPressure);
-    message.status = status;
-    message.step_cycles_max = cycles_max_since_telemetry_;
+    const float time_s = static_cast<float>(counters_.iterations) * config_.control_period_s;
+    telemetry::Telemetry message = telemetry_.message(sample, config_.calibration, time_s, status);
     if constexpr (FillsTelemetry<Ctl>) {
       if (!locked_in_safe_state()) Ctl::fill_telemetry(state_, controller_config_, message);
     }
@@ -327,62 +325,15 @@ class Application {
     return message;
   }
 
-  template <telemetry::WireMessage M>
-  bool append(const M& message, std::span<std::uint8_t> batch, std::size_t& used) {
-    if (!append_as(message, next_sequence_, batch, used)) return false;
-    ++next_sequence_;
-    return true;
-  }
-  // A frame with a given sequence number, which the own count does not see.
-  template <telemetry::WireMessage M>
-  bool append_as(const M& message, std::uint32_t sequence, std::span<std::uint8_t> batch, std::size_t& used) {
-    const auto result = telemetry::encode(message, sequence, batch.subspan(used));
-    if (!result.ok()) return false;
-    used += result.size;
-    return true;
-  }
-
-  // One batch to the link: pending reliable frames, then (if given) this
-  // period's ValveCommand and, when due, a Telemetry frame.
-  void queue_batch(const telemetry::ValveCommand* valve_frame, std::uint32_t valve_sequence, bool echoes_sample,
-                   const io::SensorSample& sample) {
-    std::array<std::uint8_t, kMaxBatchSize> batch{};
-    std::size_t used = 0;
-    // Reliable frames first; they stay pending until a batch carrying them is taken.
-    const bool carries_hello = hello_pending_ && append(hello_message(), batch, used);
-    const bool carries_fault = fault_pending_ && append(fault_message_, batch, used);
-    std::size_t acks_carried = 0;
-    while (acks_carried < ack_count_ && append(acks_[acks_carried], batch, used)) ++acks_carried;
-    const bool carries_config_ack = config_ack_pending_ && append(config_ack_, batch, used);
-
-    std::uint32_t droppable = 0;
-    bool telemetry_due = false;
-    if (valve_frame != nullptr) {
-      const bool appended = echoes_sample ? append_as(*valve_frame, valve_sequence, batch, used)
-                                          : append(*valve_frame, batch, used);
-      droppable = appended ? 1u : 0u;
-      telemetry_due = config_.telemetry_divider != 0 && ticks_since_telemetry_ + 1u >= config_.telemetry_divider;
-      if (telemetry_due) {
-        ticks_since_telemetry_ = 0;
-        if (append(telemetry_message(sample, valve_frame->status), batch, used)) ++droppable;
-      } else {
-        ++ticks_since_telemetry_;
-      }
-    }
-    if (used == 0) return;
-
-    if (hw_.link.try_send(std::span<const std::uint8_t>{batch}.first(used))) {
+  // One batch to the link; returns whether the link took it.
+  bool send(const OutgoingFrames::PeriodFrames& period) {
+    const auto result = frames_.send(hw_.link, period, [this] { return hello_message(); });
+    if (result.sent) {
       ++counters_.batches_sent;
-      if (carries_hello) hello_pending_ = false;
-      if (carries_fault) fault_pending_ = false;
-      if (carries_config_ack) config_ack_pending_ = false;
-      std::copy(acks_.begin() + static_cast<std::ptrdiff_t>(acks_carried), acks_.begin() + static_cast<std::ptrdiff_t>(ack_count_), acks_.begin());
-      ack_count_ -= acks_carried;
       sticky_status_ = static_cast<std::uint16_t>(sticky_status_ & ~telemetry::status_bits::kOverrun);
-      if (telemetry_due) cycles_max_since_telemetry_ = 0;
-    } else {
-      counters_.frames_dropped += droppable;
     }
+    counters_.frames_dropped += result.frames_dropped;
+    return result.sent;
   }
 
   telemetry::Hello hello_message() const {
@@ -406,8 +357,8 @@ class Application {
         const telemetry::Message& message = decoder_.message();
         if (const auto* command = message.template get_if<telemetry::Command>()) {
           handle_command(*command);
-        } else if (const auto* chunk = message.template get_if<telemetry::ConfigChunk>()) {
-          handle_config_chunk(*chunk);
+        } else if (const auto* config_chunk = message.template get_if<telemetry::ConfigChunk>()) {
+          handle_config_chunk(*config_chunk);
         } else if (const auto* sensor_frame = message.template get_if<telemetry::SensorSample>();
                    sensor_frame != nullptr && config_.lockstep) {
           handle_sensor_sample(*sensor_frame, message.sequence);
@@ -429,99 +380,34 @@ class Application {
                             command.command == telemetry::CommandCode::ping;
       ack.result = harmless ? telemetry::CommandResult::ok : telemetry::CommandResult::rejected_while_faulted;
       ack.value = command.command == telemetry::CommandCode::ping ? command.value : 0.0f;
-      queue_command_ack(ack);
-      return;
+    } else {
+      const auto reply = Ctl::apply_command(state_, controller_config_, command.command, command.value);
+      ack.result = reply.result;
+      ack.value = reply.value_in_effect;
     }
-    const auto reply = Ctl::apply_command(state_, controller_config_, command.command, command.value);
-    ack.result = reply.result;
-    ack.value = reply.value_in_effect;
-    if (command.command == telemetry::CommandCode::start && reply.result == telemetry::CommandResult::ok) {
-      running_ = true;
-    }
-    if (command.command == telemetry::CommandCode::stop) {
-      running_ = false;  // honoured whatever the controller answers
-      ack.result = telemetry::CommandResult::ok;
-    }
-    queue_command_ack(ack);
-  }
-
-  void queue_command_ack(const telemetry::CommandAck& ack) {
-    if (ack_count_ == kAckQueueCapacity) {  // keep the newest: drop the oldest
-      std::copy(acks_.begin() + 1, acks_.end(), acks_.begin());
-      --ack_count_;
-      ++counters_.acks_dropped;
-    }
-    acks_[ack_count_++] = ack;
-  }
-
-  // One ConfigAck is pending at a time: a host sends the next chunk after
-  // the ack of the previous one. A newer ack replaces an unsent one (counted).
-  void queue_config_ack(const telemetry::ConfigAck& ack) {
-    if (config_ack_pending_) ++counters_.config_acks_dropped;
-    config_ack_ = ack;
-    config_ack_pending_ = true;
+    if (frames_.queue_command_ack(ack)) ++counters_.acks_dropped;
   }
 
   void handle_config_chunk(const telemetry::ConfigChunk& chunk) {
     ++counters_.config_chunks_received;
-    telemetry::ConfigAck ack{};
-    if constexpr (kAcceptsConfigUploads) {
-      ack = take_config_chunk(chunk);
-    } else {
-      ack.result = telemetry::ConfigResult::not_supported;
-    }
+    const UploadGate gate = locked_in_safe_state() ? UploadGate::locked_in_safe_state
+                            : Ctl::running(state_) ? UploadGate::running
+                                                   : UploadGate::open;
+    telemetry::ConfigAck ack = upload_.take(chunk, gate, config_.board_constraints,
+                                            [this](const auto& decoded, std::uint16_t crc) { apply(decoded, crc); });
+    if (ack.result == telemetry::ConfigResult::rejected_invalid_blob) ++counters_.configs_rejected;
     ack.config_crc = config_.config_crc;
-    queue_config_ack(ack);
+    if (frames_.queue_config_ack(ack)) ++counters_.config_acks_dropped;
   }
 
-  // The upload state machine: chunks in order from offset 0 (which always
-  // starts over) until the blob is complete, then decode, check, apply.
-  telemetry::ConfigAck take_config_chunk(const telemetry::ConfigChunk& chunk)
-    requires kAcceptsConfigUploads
-  {
-    using telemetry::ConfigResult;
-    telemetry::ConfigAck ack{};
-    auto answer = [&](ConfigResult result) {
-      ack.result = result;
-      ack.next_offset = static_cast<std::uint16_t>(upload_.next_offset);
-      return ack;
-    };
-    if (locked_in_safe_state()) return answer(ConfigResult::rejected_while_faulted);
-    if (running_) {
-      upload_.next_offset = 0;
-      return answer(ConfigResult::rejected_while_running);
-    }
-    const std::size_t end = std::size_t{chunk.offset} + chunk.length;
-    if (chunk.total_length != config::kBlobSize || chunk.length == 0 ||
-        chunk.length > telemetry::kConfigChunkDataSize || end > config::kBlobSize) {
-      return answer(ConfigResult::rejected_bad_length);
-    }
-    if (chunk.offset == 0) upload_.next_offset = 0;
-    if (chunk.offset != upload_.next_offset) return answer(ConfigResult::rejected_out_of_order);
-    std::copy_n(chunk.data.begin(), chunk.length, upload_.bytes.begin() + static_cast<std::ptrdiff_t>(chunk.offset));
-    upload_.next_offset = end;
-    if (end < config::kBlobSize) return answer(ConfigResult::chunk_stored);
-
-    upload_.next_offset = 0;  // complete: the next upload starts over, whatever happens now
-    typename Ctl::Config candidate{};
-    const config::DecodeResult decoded =
-        Ctl::decode_config(std::span<const std::uint8_t>{upload_.bytes}, config_.board_constraints, candidate);
-    if (!decoded.ok()) {
-      ++counters_.configs_rejected;
-      ack.blob_error = static_cast<std::uint8_t>(decoded.error.error);
-      ack.field = static_cast<std::uint8_t>(decoded.error.field);
-      ack.index = decoded.error.index;
-      return answer(ConfigResult::rejected_invalid_blob);
-    }
-    controller_config_ = candidate;
+  // An uploaded configuration, decoded and valid, replaces the one in effect
+  // (called by ConfigUpload only, so only for controllers that take uploads).
+  // Whatever the configuration came from, it is no longer the fallback.
+  void apply(const typename Ctl::Config& decoded, std::uint16_t crc) {
+    use_configuration(decoded, crc,
+                      static_cast<std::uint16_t>(config_.config_status_bits & ~telemetry::status_bits::kConfigFallback));
     Ctl::reset(state_, controller_config_);
-    config_.config_crc = decoded.crc;
-    config_.calibration = Ctl::sensor_calibration(controller_config_);
-    // Whatever the configuration came from, it is no longer the fallback.
-    config_.config_status_bits =
-        static_cast<std::uint16_t>(config_.config_status_bits & ~telemetry::status_bits::kConfigFallback);
     ++counters_.configs_applied;
-    return answer(ConfigResult::applied);
   }
 
   Hardware hw_;
@@ -529,31 +415,14 @@ class Application {
   ApplicationConfig config_;
   typename Ctl::State state_{};
 
-  // Only controllers that take uploads carry the staging buffer.
-  struct ConfigUpload {
-    std::array<std::uint8_t, config::kBlobSize> bytes{};
-    std::size_t next_offset = 0;
-  };
-  struct NoConfigUpload {};
-
-  bool running_ = false;
   std::uint16_t lockout_fault_code_ = telemetry::kFaultCodeNone;
   std::uint16_t last_fault_code_ = telemetry::kFaultCodeNone;
-  std::uint32_t last_tick_ = 0;
   std::uint16_t sticky_status_ = 0;
-  std::uint32_t ticks_since_telemetry_ = 0;
-  std::uint32_t cycles_max_since_telemetry_ = 0;
-  std::uint32_t next_sequence_ = 0;
 
-  bool hello_pending_ = false;
-  bool fault_pending_ = false;
-  telemetry::FaultRecord fault_message_{};
-  std::array<telemetry::CommandAck, kAckQueueCapacity> acks_{};
-  std::size_t ack_count_ = 0;
-  bool config_ack_pending_ = false;
-  telemetry::ConfigAck config_ack_{};
-  [[no_unique_address]] std::conditional_t<kAcceptsConfigUploads, ConfigUpload, NoConfigUpload> upload_{};
-
+  TickPacing<Tick> pacing_{};
+  OutgoingFrames frames_{};
+  TelemetryReport telemetry_{};
+  [[no_unique_address]] ConfigUploadFor<Ctl> upload_{};
   telemetry::StreamDecoder decoder_{};
   ApplicationCounters counters_{};
 };

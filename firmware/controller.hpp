@@ -33,12 +33,16 @@ concept CommandReplyLike = requires(const R& reply) {
   { reply.value_in_effect } -> std::convertible_to<float>;
 };
 
+// A run is on from an accepted start until stop (always accepted), a fault
+// or a reset; running() is the one place that says so.
 template <typename C>
-concept Controller = requires(typename C::State& state, const typename C::Config& config,
-                              const io::SensorSample& sample, telemetry::CommandCode code, float value) {
+concept Controller = requires(typename C::State& state, const typename C::State& const_state,
+                              const typename C::Config& config, const io::SensorSample& sample,
+                              telemetry::CommandCode code, float value) {
   { C::reset(state, config) } -> std::same_as<void>;
   { C::step(state, config, sample) } -> ValveOutputsLike;
   { C::apply_command(state, config, code, value) } -> CommandReplyLike;
+  { C::running(const_state) } -> std::same_as<bool>;
 };
 
 // Optional: a controller that knows estimates (V_LV, V_ref, capacitance...)

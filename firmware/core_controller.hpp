@@ -30,6 +30,7 @@ struct CoreController {
                                              float value) {
     return control::apply_command(state, config, code, value);
   }
+  static bool running(const State& state) { return state.running; }
 
   // What the last step knew, for the decimated Telemetry frame. V_ref is
   // NaN while the controller is not running (there is no reference then).

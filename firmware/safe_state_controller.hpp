@@ -35,6 +35,7 @@ struct SafeStateController {
   };
 
   static void reset(State& state, const Config&) { state = State{}; }
+  static bool running(const State& state) { return state.started; }
 
   static Outputs step(State&, const Config& config, const io::SensorSample&) {
     Outputs outputs{};

@@ -33,12 +33,17 @@ struct ControllerScript {
 struct ScriptedController {
   struct State {
     int resets = 0;
+    bool running = false;
   };
   struct Config {
     ControllerScript* script;
   };
 
-  static void reset(State& state, const Config&) { ++state.resets; }
+  static void reset(State& state, const Config&) {
+    ++state.resets;
+    state.running = false;
+  }
+  static bool running(const State& state) { return state.running; }
 
   struct Outputs {
     std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};
@@ -51,8 +56,9 @@ struct ScriptedController {
     float value_in_effect = 0.0f;
   };
 
-  static Outputs step(State&, const Config& config, const io::SensorSample& sample) {
+  static Outputs step(State& state, const Config& config, const io::SensorSample& sample) {
     ControllerScript& script = *config.script;
+    if (script.fault_code != telemetry::kFaultCodeNone) state.running = false;  // a fault ends the run
     ++script.steps;
     script.last_sample = sample;
     if (script.tick_to_fire_during_step != nullptr) script.tick_to_fire_during_step->fire();
@@ -63,10 +69,12 @@ struct ScriptedController {
     return outputs;
   }
 
-  static Reply apply_command(State&, const Config& config, telemetry::CommandCode code, float value) {
+  static Reply apply_command(State& state, const Config& config, telemetry::CommandCode code, float value) {
     config.script->commands.push_back(code);
     if (code == telemetry::CommandCode::start && config.script->reject_start)
       return {telemetry::CommandResult::rejected_while_faulted, 0.0f};
+    if (code == telemetry::CommandCode::start) state.running = true;
+    if (code == telemetry::CommandCode::stop) state.running = false;
     return {telemetry::CommandResult::ok, value};
   }
 };
