@@ -493,9 +493,7 @@ int main(int argc, char** argv) {
       const auto drive = make_target_drive(o, s, run_log);
       if (!drive) return hmcl::sim::run_scenario(s, outputs);
       const hmcl::sim::RunSummary result = hmcl::sim::run_scenario(s, outputs, *drive);
-      if (const auto* lockstep = dynamic_cast<const hmcl::sim::LockstepDrive*>(drive.get()); lockstep && keep_report) {
-        target_report = lockstep->report();
-      }
+      if (const auto* report = drive->target_report(); report && keep_report) target_report = *report;
       return result;
     };
     if (!sweep_runs.empty()) failing_run = main_run_name(scenario);

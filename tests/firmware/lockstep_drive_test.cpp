@@ -155,12 +155,12 @@ TEST(LockstepDrive, PvOnTheFirmwareApplicationGivesTheHostFloatRunBitForBit) {
   auto target = std::make_unique<InProcessTarget>();
   const InProcessTarget& far_end = *target;
   sim::LockstepDrive drive(scenario, std::move(target), nullptr, short_timeouts());
-  EXPECT_EQ(drive.report().hello.board_id, telemetry::BoardId::qemu_mps2_an500);
+  EXPECT_EQ(drive.target_report()->hello.board_id, telemetry::BoardId::qemu_mps2_an500);
   const sim::RunSummary lockstep = sim::run_scenario(scenario, {std::nullopt, true}, drive);
   const sim::RunSummary host = sim::run_scenario(load_named_scenario("pv", {"duration_s=7", "core_scalar=float"}),
                                                  {std::nullopt, true});
-  EXPECT_EQ(drive.report().periods, 7000);
-  EXPECT_EQ(drive.report().mirror_mismatches, 0) << drive.report().first_mismatch_detail;
+  EXPECT_EQ(drive.target_report()->periods, 7000);
+  EXPECT_EQ(drive.target_report()->mirror_mismatches, 0) << drive.target_report()->first_mismatch_detail;
   EXPECT_EQ(far_end.app().counters().samples_received, 7000u);
   EXPECT_EQ(far_end.app().counters().configs_applied, 1u);
   EXPECT_TRUE(far_end.app().running());

@@ -77,6 +77,8 @@ void describe_core_step(DriveStep& d, const control::ControlState<T>& state, con
   d.supervisor = supervisor_channels(state.supervisor, config.safety.max_rejected_steps);
 }
 
+struct LockstepReport;  // lockstep_drive.hpp
+
 class Drive {
  public:
   virtual ~Drive() = default;
@@ -86,6 +88,8 @@ class Drive {
   virtual telemetry::CommandResult command(telemetry::CommandCode, float) {
     return telemetry::CommandResult::unknown_command;
   }
+  // What the run saw of a target on a link; none for a drive on the host.
+  virtual const LockstepReport* target_report() const { return nullptr; }
 };
 
 // A periodic g2/g3 schedule at the heart rate (systole: fill the LV cushion

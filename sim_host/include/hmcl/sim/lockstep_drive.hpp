@@ -63,7 +63,7 @@ class LockstepDrive final : public Drive {
   // A scenario event's command: sent as a Command frame, its CommandAck
   // awaited; the mirror takes it too. Returns the target's answer.
   telemetry::CommandResult command(telemetry::CommandCode code, float value) override;
-  const LockstepReport& report() const { return report_; }
+  const LockstepReport* target_report() const override { return &report_; }
 
  private:
   void wait_for_hello();
