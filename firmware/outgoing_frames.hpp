@@ -37,8 +37,7 @@ class OutgoingFrames {
   };
 
   struct SendResult {
-    bool attempted = false;  // there was something to send
-    bool sent = false;       // the link took the batch
+    bool sent = false;  // there was a batch, and the link took it
     std::uint32_t frames_dropped = 0;  // ValveCommand/Telemetry frames lost to a busy link
   };
 
@@ -79,7 +78,9 @@ class OutgoingFrames {
   template <hal::SerialLink Link, typename MakeHello>
   [[gnu::noinline]] SendResult send(Link& link, const PeriodFrames& period, const MakeHello& hello) {
     std::array<std::uint8_t, kMaxBatchSize> batch{};
-    Batch out{batch, next_sequence_};  // a frame that is not sent keeps its number: the host sees the gap
+    // Numbers go to the frames appended, sent or not: a host sees a dropped
+    // batch as a gap in the sequence.
+    Batch out{batch, next_sequence_};
     const bool carries_hello = hello_pending_ && out.append(hello());
     const bool carries_fault = fault_pending_ && out.append(fault_record_);
     std::size_t acks_carried = 0;
@@ -96,7 +97,6 @@ class OutgoingFrames {
     next_sequence_ = out.next_sequence;
     SendResult result{};
     if (out.used == 0) return result;
-    result.attempted = true;
     result.sent = link.try_send(std::span<const std::uint8_t>{batch}.first(out.used));
     if (!result.sent) {
       result.frames_dropped = droppable;
