@@ -117,7 +117,6 @@ class Application {
     const Cycles& cycles;
   };
 
-  static constexpr std::size_t kAckQueueCapacity = OutgoingFrames::kAckQueueCapacity;
   static constexpr std::size_t kMaxReceiveBytesPerTick = 256;  // bounds the time spent decoding
   static constexpr std::size_t kMaxBatchSize = OutgoingFrames::kMaxBatchSize;
   static constexpr bool kAcceptsConfigUploads = AcceptsConfigBlob<Ctl>;
@@ -131,8 +130,8 @@ class Application {
   // kConfigFallback). See boot_configuration.hpp. An applied upload comes
   // here too; not inlined there, so the image holds one copy of the
   // configuration's assignment, not two.
-  [[gnu::noinline]] void use_configuration(const typename Ctl::Config& controller_config, std::uint16_t config_crc,
-                         std::uint16_t config_status_bits) {
+  [[gnu::noinline]] void use_configuration(const typename Ctl::Config& controller_config,
+                                           std::uint16_t config_crc, std::uint16_t config_status_bits) {
     controller_config_ = controller_config;
     config_.config_crc = config_crc;
     config_.config_status_bits = config_status_bits;
@@ -220,8 +219,8 @@ class Application {
   // ValveCommand goes out with the next of the target's own sequence numbers,
   // or with `echoed_sequence` (lockstep: the sample's). Not inlined: both
   // loops (tick, lockstep) call it, and one copy of it is enough.
-  [[gnu::noinline]] void send_period_frames(const io::SensorSample& sample, const StepOutcome& outcome, std::uint32_t step_cycles,
-                          const std::uint32_t* echoed_sequence) {
+  [[gnu::noinline]] void send_period_frames(const io::SensorSample& sample, const StepOutcome& outcome,
+                                            std::uint32_t step_cycles, const std::uint32_t* echoed_sequence) {
     counters_.step_cycles_last = step_cycles;
     counters_.step_cycles_max = std::max(counters_.step_cycles_max, step_cycles);
     telemetry_.note_step_cycles(step_cycles);
@@ -404,8 +403,8 @@ class Application {
   // (called by ConfigUpload only, so only for controllers that take uploads).
   // Whatever the configuration came from, it is no longer the fallback.
   void apply(const typename Ctl::Config& decoded, std::uint16_t crc) {
-    use_configuration(decoded, crc,
-                      static_cast<std::uint16_t>(config_.config_status_bits & ~telemetry::status_bits::kConfigFallback));
+    const auto status_bits = config_.config_status_bits & ~telemetry::status_bits::kConfigFallback;
+    use_configuration(decoded, crc, static_cast<std::uint16_t>(status_bits));
     Ctl::reset(state_, controller_config_);
     ++counters_.configs_applied;
   }
