@@ -8,9 +8,9 @@
 namespace {
 
 using namespace hmcl;
-using telemetry::CommandCode;
-using telemetry::CommandResult;
-namespace sb = telemetry::status_bits;
+using control::CommandCode;
+using control::CommandResult;
+namespace sb = control::status_bits;
 
 struct Bench {
   control::ControlConfig<float> config = test::test_control_config<float>();
@@ -199,7 +199,7 @@ namespace {
 // control::authority_limits (docs/control.md §8): each flag on both sides of
 // its threshold, and only for the loop's own valve in its own phase.
 TEST(AuthorityLimits, EachFlagNeedsItsSaturationItsPhaseAndOneMillilitre) {
-  namespace sb = telemetry::status_bits;
+  namespace sb = control::status_bits;
   const double ml = 1e-6;
   auto fbl = [&](bool ejecting, double wanted_rate, bool saturated, double e_v_m3) {
     control::FblCommand<double> c;

@@ -59,12 +59,44 @@ TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(payload_size(static_cast<MessageType>(0x0A)), 0u);
 }
 
+// ---- the frame list ------------------------------------------------------------
+
+// The specification's name of each MessageType, spelled out here so that
+// -Wswitch flags an enumerator this test does not know.
+const char* specified_name(MessageType type) {
+  switch (type) {
+    case MessageType::sensor_sample: return "SensorSample";
+    case MessageType::valve_command: return "ValveCommand";
+    case MessageType::telemetry: return "Telemetry";
+    case MessageType::command: return "Command";
+    case MessageType::command_ack: return "CommandAck";
+    case MessageType::fault_record: return "FaultRecord";
+    case MessageType::hello: return "Hello";
+    case MessageType::config_chunk: return "ConfigChunk";
+    case MessageType::config_ack: return "ConfigAck";
+  }
+  return nullptr;
+}
+
+TEST(FrameList, HasAMessageForEveryMessageTypeAndNoOther) {
+  std::size_t specified = 0;
+  for (unsigned byte = 0; byte <= 0xFF; ++byte) {
+    const auto type = static_cast<MessageType>(byte);
+    const char* name = specified_name(type);
+    EXPECT_EQ(is_known(type), name != nullptr) << "type 0x" << std::hex << byte;
+    if (name == nullptr) continue;
+    ++specified;
+    EXPECT_STREQ(to_string(type), name);
+  }
+  EXPECT_EQ(AllFrames::kCount, specified);
+  EXPECT_STREQ(to_string(static_cast<MessageType>(0x0A)), "unknown message type");
+}
+
 // ---- round trips of every type -----------------------------------------------
 
 template <class M>
 class FrameRoundTrip : public ::testing::Test {};
-using AllMessages = ::testing::Types<SensorSample, ValveCommand, Telemetry, Command, CommandAck, FaultRecord, Hello,
-                                     ConfigChunk, ConfigAck>;
+using AllMessages = AllFrames::Apply<::testing::Types>;
 TYPED_TEST_SUITE(FrameRoundTrip, AllMessages);
 
 TYPED_TEST(FrameRoundTrip, RandomFieldsSurviveBitForBit) {
@@ -92,21 +124,21 @@ TYPED_TEST(FrameRoundTrip, RandomFieldsSurviveBitForBit) {
   }
 }
 
+TYPED_TEST(FrameRoundTrip, PayloadSizeOfItsTypeIsItsOwn) {
+  using M = TypeParam;
+  EXPECT_EQ(payload_size(M::kType), M::kPayloadSize);
+  EXPECT_STREQ(to_string(M::kType), M::kName);
+  EXPECT_LE(kFrameSizeOf<M>, kMaxFrameSize);
+}
+
 TYPED_TEST(FrameRoundTrip, GetIfRefusesOtherTypes) {
   using M = TypeParam;
   test::TestRng rng{1};
   const Message message = Message::from(test::random_message<M>(rng), 9);
   EXPECT_NE(message.template get_if<M>(), nullptr);
-  int others_visible = 0;
-  others_visible += !std::is_same_v<M, SensorSample> && message.get_if<SensorSample>() != nullptr;
-  others_visible += !std::is_same_v<M, ValveCommand> && message.get_if<ValveCommand>() != nullptr;
-  others_visible += !std::is_same_v<M, Telemetry> && message.get_if<Telemetry>() != nullptr;
-  others_visible += !std::is_same_v<M, Command> && message.get_if<Command>() != nullptr;
-  others_visible += !std::is_same_v<M, CommandAck> && message.get_if<CommandAck>() != nullptr;
-  others_visible += !std::is_same_v<M, FaultRecord> && message.get_if<FaultRecord>() != nullptr;
-  others_visible += !std::is_same_v<M, Hello> && message.get_if<Hello>() != nullptr;
-  others_visible += !std::is_same_v<M, ConfigChunk> && message.get_if<ConfigChunk>() != nullptr;
-  others_visible += !std::is_same_v<M, ConfigAck> && message.get_if<ConfigAck>() != nullptr;
+  const int others_visible = [&]<class... Frames>(FrameList<Frames...>) {
+    return ((!std::is_same_v<M, Frames> && message.template get_if<Frames>() != nullptr) + ...);
+  }(AllFrames{});
   EXPECT_EQ(others_visible, 0);
   EXPECT_EQ(Message{}.template get_if<M>(), nullptr) << "a default Message holds no message";
 }

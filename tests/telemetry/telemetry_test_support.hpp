@@ -263,20 +263,12 @@ inline ::testing::AssertionResult identical(const Message& a, const Message& b) 
   if (a.sequence != b.sequence) {
     return ::testing::AssertionFailure() << "sequence " << a.sequence << " vs " << b.sequence;
   }
-  const Payloads& p = a.payload;
-  const Payloads& q = b.payload;
-  switch (a.type) {
-    case MessageType::sensor_sample: return identical(p.sensor_sample, q.sensor_sample);
-    case MessageType::valve_command: return identical(p.valve_command, q.valve_command);
-    case MessageType::telemetry: return identical(p.telemetry, q.telemetry);
-    case MessageType::command: return identical(p.command, q.command);
-    case MessageType::command_ack: return identical(p.command_ack, q.command_ack);
-    case MessageType::fault_record: return identical(p.fault_record, q.fault_record);
-    case MessageType::hello: return identical(p.hello, q.hello);
-    case MessageType::config_chunk: return identical(p.config_chunk, q.config_chunk);
-    case MessageType::config_ack: return identical(p.config_ack, q.config_ack);
-  }
-  return ::testing::AssertionFailure() << "unknown type " << int(a.type);
+  ::testing::AssertionResult same = ::testing::AssertionFailure() << "unknown type " << int(a.type);
+  AllFrames::visit(a.type, [&](auto frame) {
+    using M = typename decltype(frame)::type;
+    same = identical(a.payload.get<M>(), b.payload.get<M>());
+  });
+  return same;
 }
 
 // ---- frame building --------------------------------------------------------

@@ -10,15 +10,16 @@
 #include <array>
 #include <cstdint>
 
+#include "hmcl/control/command.hpp"
 #include "hmcl/control/fbl_controller.hpp"
 #include "hmcl/control/paper_controller.hpp"
 #include "hmcl/control/reference_generator.hpp"
+#include "hmcl/control/run_status.hpp"
 #include "hmcl/estimation/ekf.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/io/valve_map.hpp"
 #include "hmcl/model/volume_elastance.hpp"
 #include "hmcl/safety/supervisor.hpp"
-#include "hmcl/telemetry/frames.hpp"
 #include "hmcl/units.hpp"
 
 namespace hmcl::control {
@@ -60,7 +61,7 @@ inline constexpr T kSupplyShortfallPa = T(266.6);  // 2 mmHg
 // kEjectLimited, kSupplyLimited): the bench cannot follow V_ref, P1_ref.
 template <typename T>
 std::uint16_t authority_limits(const FblCommand<T>& cmd, T wanted_supply, T supply_max, T p1_pa, T p1_ref_pa) {
-  namespace sb = telemetry::status_bits;
+  namespace sb = status_bits;
   std::uint16_t bits = 0;
   const T e = cmd.volume_error_next_m3;  // V_ref − V_LV at k+1
   const T threshold = kAuthorityVolumeErrorM3<T>;
@@ -93,7 +94,7 @@ template <typename T>
 struct ValveOutputs {
   std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};
   model::GasConductances<T> conductances = model::GasConductances<T>::Zero();  // what the codes give
-  std::uint16_t status = 0;      // telemetry::status_bits
+  std::uint16_t status = 0;      // status_bits
   std::uint16_t fault_code = 0;  // safety::faults, latched
 };
 
@@ -144,7 +145,7 @@ model::GasConductances<T> controller_conductances(ControlState<T>& s, const Cont
 template <typename T>
 ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::SensorSample& sample) {
   using namespace model;
-  namespace sb = telemetry::status_bits;
+  namespace sb = status_bits;
   const T atm = c.bench.atmospheric_pressure_pa;
   StepReport<T>& r = s.report;
   r.usable_mask = 0;
@@ -238,16 +239,14 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
 }
 
 struct CommandReply {
-  telemetry::CommandResult result = telemetry::CommandResult::ok;
+  CommandResult result = CommandResult::ok;
   float value_in_effect = 0.0f;
 };
 
 // Commands from the serial link. Set-points are range-checked; HR and V_ref
 // changes take effect at the next beat.
 template <typename T>
-CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, telemetry::CommandCode code, float value) {
-  using telemetry::CommandCode;
-  using telemetry::CommandResult;
+CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, CommandCode code, float value) {
   const T v = T(value);
   const bool finite = value == value && value - value == 0.0f;
   auto reject = [&](float now) { return CommandReply{CommandResult::rejected_out_of_range, now}; };

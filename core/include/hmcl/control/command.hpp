@@ -1,0 +1,52 @@
+// The commands the controller takes (apply_command) and its answers. The
+// serial link carries both as one byte each in Command and CommandAck
+// (docs/formats.md), so telemetry re-exports them.
+#pragma once
+
+#include <cstdint>
+
+namespace hmcl::control {
+
+enum class CommandCode : std::uint8_t {
+  start = 1,
+  stop = 2,
+  set_heart_rate_bpm = 3,
+  set_v_ref_max_ml = 4,
+  set_v_ref_min_ml = 5,
+  set_p1_ref_mmhg = 6,
+  clear_faults = 7,
+  ping = 8,
+};
+
+enum class CommandResult : std::uint8_t {
+  ok = 0,
+  rejected_out_of_range = 1,
+  rejected_while_faulted = 2,
+  unknown_command = 3,
+};
+
+[[nodiscard]] constexpr const char* to_string(CommandCode command) noexcept {
+  switch (command) {
+    case CommandCode::start: return "start";
+    case CommandCode::stop: return "stop";
+    case CommandCode::set_heart_rate_bpm: return "set_heart_rate_bpm";
+    case CommandCode::set_v_ref_max_ml: return "set_v_ref_max_ml";
+    case CommandCode::set_v_ref_min_ml: return "set_v_ref_min_ml";
+    case CommandCode::set_p1_ref_mmhg: return "set_p1_ref_mmhg";
+    case CommandCode::clear_faults: return "clear_faults";
+    case CommandCode::ping: return "ping";
+  }
+  return "unknown command";
+}
+
+[[nodiscard]] constexpr const char* to_string(CommandResult result) noexcept {
+  switch (result) {
+    case CommandResult::ok: return "ok";
+    case CommandResult::rejected_out_of_range: return "rejected_out_of_range";
+    case CommandResult::rejected_while_faulted: return "rejected_while_faulted";
+    case CommandResult::unknown_command: return "unknown_command";
+  }
+  return "unknown command result";
+}
+
+}  // namespace hmcl::control
