@@ -242,7 +242,7 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
       } else if (e.kind == ScenarioEvent::Kind::set_sensor_bias) {
         sensors.set_bias_mmhg(e.sensor_channel, e.value);
       } else {
-        const auto code = static_cast<telemetry::CommandCode>(e.command_code);
+        const auto code = e.command_code;
         const auto result = drive.command(code, float(e.value));
         if (result != telemetry::CommandResult::ok) {
           csv.abandon();

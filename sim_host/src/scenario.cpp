@@ -15,6 +15,7 @@
 #include <type_traits>
 
 #include "hmcl/config/blob_error.hpp"
+#include "hmcl/control/command.hpp"
 #include "hmcl/config/fields.hpp"
 #include "hmcl/config/validate.hpp"
 #include "hmcl/config/visit_fields.hpp"
@@ -427,18 +428,18 @@ std::string path_in_scenario_dir(const std::string& file) { return scenario_dire
 
 struct CommandSpec {
   const char* name;
-  int code;
+  control::CommandCode code;
   bool takes_value;
   double lo, hi;  // accepted values (the control step checks again)
 };
 constexpr CommandSpec kEventCommands[] = {
-    {"start", 1, false, 0, 0},
-    {"stop", 2, false, 0, 0},
-    {"set_heart_rate_bpm", 3, true, hmcl::control::kMinHeartRateBpm, hmcl::control::kMaxHeartRateBpm},
-    {"set_v_ref_max_ml", 4, true, 1.0, 10000.0},
-    {"set_v_ref_min_ml", 5, true, 1.0, 10000.0},
-    {"set_p1_ref_mmhg", 6, true, 0.0, 1000.0},
-    {"clear_faults", 7, false, 0, 0},
+    {"start", control::CommandCode::start, false, 0, 0},
+    {"stop", control::CommandCode::stop, false, 0, 0},
+    {"set_heart_rate_bpm", control::CommandCode::set_heart_rate_bpm, true, hmcl::control::kMinHeartRateBpm, hmcl::control::kMaxHeartRateBpm},
+    {"set_v_ref_max_ml", control::CommandCode::set_v_ref_max_ml, true, 1.0, 10000.0},
+    {"set_v_ref_min_ml", control::CommandCode::set_v_ref_min_ml, true, 1.0, 10000.0},
+    {"set_p1_ref_mmhg", control::CommandCode::set_p1_ref_mmhg, true, 0.0, 1000.0},
+    {"clear_faults", control::CommandCode::clear_faults, false, 0, 0},
 };
 constexpr const char* kEventResistances[] = {"r_ao_dyn_s_cm5", "r_sys_dyn_s_cm5", "r_mitral_dyn_s_cm5"};
 
@@ -546,7 +547,6 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
 // window came out short). A beat beginning within two periods of the end is
 // not counted: the run's period grid may place it one period later.
 int beats_begun(const Scenario& s, double heart_rate_bpm) {
-  constexpr int kSetHeartRate = 3;  // telemetry::CommandCode
   const double last_counted_s = double(s.period_count() - 2) * s.control_period_s;
   double requested_bpm = heart_rate_bpm;
   auto event = s.events.begin();
@@ -554,7 +554,7 @@ int beats_begun(const Scenario& s, double heart_rate_bpm) {
   for (double beat_s = s.drive == DriveKind::closed_loop ? s.control_period_s : 0.0; beat_s <= last_counted_s;
        beat_s += 60.0 / requested_bpm) {
     for (; event != s.events.end() && event->t_s <= beat_s; ++event) {
-      if (event->kind == ScenarioEvent::Kind::command && event->command_code == kSetHeartRate) {
+      if (event->kind == ScenarioEvent::Kind::command && event->command_code == control::CommandCode::set_heart_rate_bpm) {
         requested_bpm = event->value;
       }
     }

@@ -22,7 +22,7 @@
 #include "hmcl/codec/little_endian.hpp"
 #include "hmcl/config/blob.hpp"
 #include "hmcl/telemetry/crc16.hpp"
-#include "hmcl/telemetry/frames.hpp"
+#include "hmcl/control/run_status.hpp"
 
 namespace hmcl::config {
 
@@ -116,7 +116,7 @@ struct ConfigSelection {
   ConfigSource source = ConfigSource::none;
   std::uint16_t config_crc = 0;  // of the configuration in `out`
   std::uint32_t sequence = 0;    // of the chosen slot
-  std::uint16_t status_bits = 0;  // telemetry::status_bits::kConfigFallback when the defaults are used
+  std::uint16_t status_bits = 0;  // control::status_bits::kConfigFallback when the defaults are used
   std::array<SlotReport, 2> slots{};
   DecodeError defaults_error{};  // why the defaults were refused (source == none)
 
@@ -156,7 +156,7 @@ struct ConfigSelection {
   }
   selection.source = ConfigSource::built_in_defaults;
   selection.config_crc = defaults.crc;
-  selection.status_bits = telemetry::status_bits::kConfigFallback;
+  selection.status_bits = control::status_bits::kConfigFallback;
   return selection;
 }
 

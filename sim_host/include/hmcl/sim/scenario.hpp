@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hmcl/control/command.hpp"
 #include "hmcl/control/control_config.hpp"
 #include "hmcl/model/bench_model.hpp"
 #include "hmcl/sim/bench_plant.hpp"
@@ -82,7 +83,7 @@ struct ScenarioEvent {
   enum class Kind { set_resistance, set_sensor_bias, command } kind = Kind::command;
   std::string resistance_key;  // r_ao_dyn_s_cm5, r_sys_dyn_s_cm5 or r_mitral_dyn_s_cm5
   int sensor_channel = 0;      // set_sensor_bias: sensors.bias_mmhg[channel] becomes value
-  int command_code = 0;        // telemetry::CommandCode
+  control::CommandCode command_code = control::CommandCode::start;
   double value = 0.0;
   std::string name;            // "events[i]", for messages
 };
