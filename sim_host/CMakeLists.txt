@@ -3,6 +3,8 @@
 add_library(hmcl_sim STATIC
   src/bench_plant.cpp
   src/scenario.cpp
+  src/scenario_events.cpp
+  src/scenario_json.cpp
   src/sensor_model.cpp
   src/open_loop_drive.cpp
   src/closed_loop_drive.cpp
