@@ -15,8 +15,9 @@
  */
 
 /* The image may use sectors 0..5 (512 KiB); sectors 6 and 7 (256 KiB each,
- * RM0385 §3, Table 3) are the two configuration slots (DESIGN.md §7,
- * core/include/hmcl/config/control_config_blob.hpp), never part of the image. */
+ * RM0385 §3, Table 3) are the two configuration slots (docs/formats.md,
+ * "Configuration blob"; core/include/hmcl/config/config_slots.hpp), never
+ * part of the image. */
 MEMORY
 {
   FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 512K

@@ -166,8 +166,7 @@ TEST(ApplicationOnPlant, PvScenarioMatchesHmclSimsOwnFloatRun) {
             test::csv_column(*sim_outputs.csv_path, "g2_kg_per_pa_s"));
 
   // hmcl-sim's pv run as a user starts it (double core): float against
-  // double, within the 1 ml as well (DESIGN §6 holds float vs double
-  // to 0.5 ml over 60 s).
+  // double, within 1 ml as well.
   sim::RunOutputs double_outputs;
   double_outputs.csv_path = scratch.file("hmcl-sim-double.csv");
   const sim::RunSummary direct_double = sim::run_scenario(load_named_scenario("pv"), double_outputs);

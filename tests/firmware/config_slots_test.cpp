@@ -1,4 +1,4 @@
-// Two configuration slots (DESIGN §7): select_config() over the bytes of
+// Two configuration slots (docs/formats.md, "Configuration blob"): select_config() over the bytes of
 // both slots and the built-in default blob.
 #include <gtest/gtest.h>
 

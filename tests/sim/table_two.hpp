@@ -1,4 +1,4 @@
-// The paper's Table 2, "Numerical" column, PV (60 bpm; DESIGN §4), with the
+// The paper's Table 2, "Numerical" column, PV (60 bpm; docs/model.md §9), with the
 // tolerances of issue 3: every run that claims to reproduce it is held to
 // these, hmcl-sim's own and the firmware application's on the host fakes.
 #pragma once

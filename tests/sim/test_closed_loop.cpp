@@ -41,7 +41,7 @@ const sim::RunSummary& pv() { return summary_of("pv", "pv"); }
 const sim::RunSummary& as() { return summary_of("as", "as"); }
 const sim::RunSummary& svr() { return summary_of("svr", "svr"); }
 
-// Table 2, "Numerical" column, 60 bpm (DESIGN §4).
+// Table 2, "Numerical" column, 60 bpm (docs/model.md §9).
 TEST(ClosedLoop, PhysiologicalVentricleMatchesTableTwo) {
   const auto& r = pv();
   RecordProperty("pv", r.to_json().dump());
@@ -68,7 +68,7 @@ TEST(ClosedLoop, RaisedSystemicResistanceRaisesAorticPressureAndLowersStrokeVolu
 }
 
 // In a periodic steady state the systemic resistance carries the cardiac
-// output: mean P_AO − mean P_LA = R_sys·CO (DESIGN §4).
+// output: mean P_AO − mean P_LA = R_sys·CO (docs/model.md §9).
 TEST(ClosedLoop, MeanPressureDropAcrossTheSystemicResistanceCarriesTheCardiacOutput) {
   for (const auto* r : {&pv(), &as(), &svr()}) {
     EXPECT_LT(std::abs(r->mean_pressure_balance_error), 0.01) << r->to_json().dump();
@@ -83,7 +83,7 @@ TEST(ClosedLoop, EstimatorBeatsTheRawHeadDifferenceByFarWithDefaultNoise) {
   const auto& r = pv();
   EXPECT_LE(r.v_lv_estimate_rmse_ml, 2.0);
   EXPECT_LE(3.0 * r.v_lv_estimate_rmse_ml, r.v_lv_head_difference_rmse_ml);
-  // The head difference itself is as noisy as DESIGN says (≈ 19 ml).
+  // The head difference itself is as noisy as docs/control.md §6 says (≈ 19 ml).
   EXPECT_NEAR(r.v_lv_head_difference_rmse_ml, 19.0, 2.0);
 }
 
@@ -111,7 +111,7 @@ PressureExtremes pressure_extremes(const std::string& csv_path) {
   return e;
 }
 
-// The sweep of DESIGN §4 at 30…120 bpm with the same V_ref. Run without sensor
+// The heart-rate sweep of docs/model.md §9 at 30…120 bpm with the same V_ref. Run without sensor
 // noise, so that "SV does not rise" is a statement about the loop and not about
 // the noise's draw; the default-noise sweep follows.
 TEST(ClosedLoop, HeartRateSweepRaisesCardiacOutputAndNotStrokeVolume) {

@@ -1,5 +1,5 @@
 // Figures of one run, computed over its last `summary_beats` complete beats
-// (after settling), as DESIGN §5 lists them.
+// (after settling), as docs/formats.md ("Summary") defines them.
 #pragma once
 
 #include <array>
