@@ -175,9 +175,8 @@ class Application {
     const std::uint32_t step_start = hw_.cycles.now();
     hal::PressureSample raw{};
     const bool fresh = hw_.adc.latest(raw);
-    io::SensorSample sample{};
-    sample.counts = raw.counts;
-    sample.valid_mask = fresh ? raw.valid_mask : std::uint8_t{0};
+    io::SensorSample sample = raw;  // the scan without its driver's number
+    if (!fresh) sample.valid_mask = 0;
     if (!fresh) ++counters_.stale_samples;
     const StepOutcome outcome = step(sample);
     send_period_frames(sample, outcome, hw_.cycles.now() - step_start, nullptr);

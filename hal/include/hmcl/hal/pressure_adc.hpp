@@ -6,13 +6,14 @@
 #include <cstdint>
 
 #include "hmcl/hal/bench_channels.hpp"
+#include "hmcl/io/sensor_sample.hpp"
 
 namespace hmcl::hal {
 
-struct PressureSample {
-  PressureCounts counts{};
-  std::uint8_t valid_mask = 0;  // bit i: channel i (layout::kAllChannelsMask: all)
-  std::uint32_t sequence = 0;   // increments once per completed scan
+// One scan as the core takes it (io::SensorSample: counts and valid mask),
+// numbered by its driver.
+struct PressureSample : io::SensorSample {
+  std::uint32_t sequence = 0;  // increments once per completed scan
 };
 
 // latest(out): copies the most recent complete scan into `out`; returns true
