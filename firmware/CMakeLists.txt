@@ -15,8 +15,8 @@ if(NOT CMAKE_CROSSCOMPILING)
   return()
 endif()
 
-set(HMCL_FLASH_BUDGET_BYTES 98304 CACHE STRING "Flash budget of the firmware image (docs/performance.md, "Firmware": 96 KiB)")
-set(HMCL_RAM_BUDGET_BYTES 32768 CACHE STRING "Static RAM budget of the firmware image (docs/performance.md, "Firmware": 32 KiB)")
+set(HMCL_FLASH_BUDGET_BYTES 98304 CACHE STRING "Flash budget of the firmware image (docs/performance.md, Firmware: 96 KiB)")
+set(HMCL_RAM_BUDGET_BYTES 32768 CACHE STRING "Static RAM budget of the firmware image (docs/performance.md, Firmware: 32 KiB)")
 
 get_target_property(hmcl_linker_script hmcl::board HMCL_LINKER_SCRIPT)
 get_target_property(hmcl_openocd_board hmcl::board HMCL_OPENOCD_BOARD)

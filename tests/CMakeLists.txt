@@ -37,3 +37,10 @@ if(TARGET hmcl-export-config)
                    $<TARGET_FILE:hmcl-export-config> --check)
   set_tests_properties(config_schema_generated_files_match_the_field_table PROPERTIES LABELS docs)
 endif()
+
+# Layering: a board's tables compile with the HAL's registers and the bench's
+# numbering only, no Eigen and no control code (docs/architecture.md §1).
+add_library(hmcl_layering_board_without_control_code OBJECT layering/board_without_control_code.cpp)
+target_include_directories(hmcl_layering_board_without_control_code PRIVATE
+  ${PROJECT_SOURCE_DIR}/boards/stm32f746g-disco/include)
+target_link_libraries(hmcl_layering_board_without_control_code PRIVATE hmcl::hal_stm32f7 hmcl::warnings)
