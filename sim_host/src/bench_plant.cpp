@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace hmcl::sim {
 namespace {
@@ -189,16 +190,18 @@ struct BenchPlant::Impl {
         for (int c = 0; c < kStateSize; ++c) SM_ELEMENT_D(J, r, c) = d[c];
       };
       const int io = integral_offset;
-      row_of(io + model::kSupplyValve, -g[model::kSupplyValve] * dpx.row(model::kBalancePressure));
-      row_of(io + model::kLvInletValve,
-             g[model::kLvInletValve] * (dpx.row(model::kBalancePressure) - dpx.row(model::kLvGasPressure)));
-      row_of(io + model::kLvVentValve, g[model::kLvVentValve] * dpx.row(model::kLvGasPressure));
-      row_of(io + model::kLaInletValve,
-             g[model::kLaInletValve] * (dpx.row(model::kBalancePressure) - dpx.row(model::kLaGasPressure)));
-      row_of(io + model::kAoInletValve,
-             g[model::kAoInletValve] * (dpx.row(model::kBalancePressure) - dpx.row(model::kAoGasPressure)));
-      row_of(io + model::kLaVentValve, g[model::kLaVentValve] * dpx.row(model::kLaGasPressure));
-      row_of(io + model::kAoVentValve, g[model::kAoVentValve] * dpx.row(model::kAoGasPressure));
+      for (int valve = 0; valve < model::kGasValveCount; ++valve) {
+        // g·(P_from − P_to), a boundary's pressure being constant.
+        const int from = model::node(model::kGasValveLinks[valve].from).pressure;
+        const int to = model::node(model::kGasValveLinks[valve].to).pressure;
+        if (from == model::kBoundary) {
+          row_of(io + valve, -g[valve] * dpx.row(to));
+        } else if (to == model::kBoundary) {
+          row_of(io + valve, g[valve] * dpx.row(from));
+        } else {
+          row_of(io + valve, g[valve] * (dpx.row(from) - dpx.row(to)));
+        }
+      }
       row_of(io + 7, theta.mitral / bench.mitral_resistance_pa_s_per_m3 * d_forward[kMitral]);
       row_of(io + 8, theta.aortic / bench.aortic_resistance_pa_s_per_m3 * d_forward[kAortic]);
       row_of(io + 9, (dpx.row(model::kAoPressure) - dpx.row(model::kLaPressure)) /
@@ -240,10 +243,9 @@ struct BenchPlant::Impl {
   // recoverable error, and CVODE retries with a smaller step.
   bool physical(const double* v) const {
     if (!(v[model::kBalanceGasMass] > 0.0)) return false;
-    const model::LiquidTankGeometry<double>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
-    for (int t = 0; t < 3; ++t) {
-      const double mass = v[1 + 2 * t], liquid = v[2 + 2 * t];
-      if (!(mass > 0.0) || !(liquid < tanks[t]->total_volume_m3)) return false;
+    for (int t = 0; t < model::kLiquidTankCount; ++t) {
+      const double mass = v[model::kLiquidTanks[t].gas_mass], liquid = v[model::kLiquidTanks[t].liquid_volume];
+      if (!(mass > 0.0) || !(liquid < bench.tank(t).total_volume_m3)) return false;
     }
     return true;
   }
@@ -252,18 +254,17 @@ struct BenchPlant::Impl {
   // to collapse (tank full of liquid) or a tank drained of gas.
   std::string diagnose() const {
     const double* v = data();
-    const char* names[3] = {"LV", "AO", "LA"};
-    const model::LiquidTankGeometry<double>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
     std::ostringstream out;
-    for (int t = 0; t < 3; ++t) {
-      const double liquid = v[2 + 2 * t], volume = tanks[t]->total_volume_m3;
+    for (int t = 0; t < model::kLiquidTankCount; ++t) {
+      const std::string_view name = model::kLiquidTankNames[t];
+      const double liquid = v[model::kLiquidTanks[t].liquid_volume], volume = bench.tank(t).total_volume_m3;
       if (liquid > 0.98 * volume) {
-        out << names[t] << " tank nearly full of liquid (" << liquid * 1e6 << " of " << volume * 1e6
+        out << name << " tank nearly full of liquid (" << liquid * 1e6 << " of " << volume * 1e6
             << " ml): its gas cushion collapsed";
         return out.str();
       }
       if (liquid < 0.0) {
-        out << names[t] << " tank ran dry";
+        out << name << " tank ran dry";
         return out.str();
       }
     }

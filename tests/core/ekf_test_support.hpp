@@ -37,25 +37,19 @@ inline model::BenchState<double> truth_step(const model::BenchParameters<double>
   const auto flows = bench_flows(b, p, g, ideal_valve_openings(p));
   BenchState<double> next = x + dt * bench_state_rate(flows);
   auto move = [&](int from, int to, double amount) {
-    if (from >= 0) next[from] -= amount;
-    if (to >= 0) next[to] += amount;
+    if (from != kBoundary) next[from] -= amount;
+    if (to != kBoundary) next[to] += amount;
   };
   auto gas = [&](int valve) {
     const double f = flows.gas_kg_per_s[valve];
     return dt * (t.gas_flow_relative * std::abs(f) + t.gas_flow_floor_kg_per_s) * rng.normal();
   };
-  move(-1, kBalanceGasMass, gas(kSupplyValve));
-  move(kBalanceGasMass, kLvGasMass, gas(kLvInletValve));
-  move(kLvGasMass, -1, gas(kLvVentValve));
-  move(kBalanceGasMass, kLaGasMass, gas(kLaInletValve));
-  move(kBalanceGasMass, kAoGasMass, gas(kAoInletValve));
-  move(kLaGasMass, -1, gas(kLaVentValve));
-  move(kAoGasMass, -1, gas(kAoVentValve));
+  for (int v = 0; v < kGasValveCount; ++v) move(node(kGasValveLinks[v].from).mass, node(kGasValveLinks[v].to).mass, gas(v));
   const double liquid = dt * t.liquid_flow_m3_per_s;
-  move(kLaLiquidVolume, kLvLiquidVolume, liquid * rng.normal());
-  move(kLvLiquidVolume, kAoLiquidVolume, liquid * rng.normal());
-  move(kAoLiquidVolume, kLaLiquidVolume, liquid * rng.normal());
-  for (int m : {kBalanceGasMass, kLvGasMass, kAoGasMass, kLaGasMass}) next[m] += dt * t.gas_mass_drift_kg_per_s * rng.normal();
+  for (const LiquidPath& path : kLiquidPaths) {
+    move(kLiquidTanks[path.from].liquid_volume, kLiquidTanks[path.to].liquid_volume, liquid * rng.normal());
+  }
+  for (GasNode n : kMassNodes) next[node(n).mass] += dt * t.gas_mass_drift_kg_per_s * rng.normal();
   return next;
 }
 

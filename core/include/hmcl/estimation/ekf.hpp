@@ -53,12 +53,13 @@ struct EkfTuning {
   T path_conductance_max{};
 };
 
-// Filter state beyond the bench's seven: the three path conductance scales.
-inline constexpr int kMitralConductanceScale = model::kStateSize;
-inline constexpr int kAorticConductanceScale = model::kStateSize + 1;
-inline constexpr int kSystemicConductanceScale = model::kStateSize + 2;
-inline constexpr int kFilterStateSize = model::kStateSize + 3;
-inline constexpr int kFirstParameter = kMitralConductanceScale;
+// Filter state beyond the bench's seven: the conductance scales of the
+// liquid paths, in the order of model::kLiquidPaths.
+inline constexpr int kFirstParameter = model::kStateSize;
+inline constexpr int kMitralConductanceScale = kFirstParameter + model::kMitralPath;
+inline constexpr int kAorticConductanceScale = kFirstParameter + model::kAorticPath;
+inline constexpr int kSystemicConductanceScale = kFirstParameter + model::kSystemicPath;
+inline constexpr int kFilterStateSize = kFirstParameter + model::kLiquidPathCount;
 
 
 // What a sample's innovations said as a whole.
@@ -105,9 +106,10 @@ class Ekf {
     x_[kBalanceGasMass] = p1 * bench.balance_tank_volume_m3 / rt;
     P_(kBalanceGasMass, kBalanceGasMass) = square(p1_sigma * bench.balance_tank_volume_m3 / rt);
 
-    const LiquidTankGeometry<T>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
-    for (int t = 0; t < 3; ++t) {
-      const int gas = 1 + 2 * t, bottom = 2 + 2 * t;  // pressure channel = state index
+    const LiquidTankGeometry<T>* tanks[kLiquidTankCount] = {&bench.tank(0), &bench.tank(1), &bench.tank(2)};
+    for (int t = 0; t < kLiquidTankCount; ++t) {
+      // The gas (bottom) channel and the mass (liquid) state share a number.
+      const int gas = tank_gas_index(t), bottom = tank_liquid_index(t);
       const LiquidTankGeometry<T>& tank = *tanks[t];
       const T k = bench.head_per_volume(tank);
       T volume = tuning.prior_liquid_m3[t];
@@ -167,9 +169,9 @@ class Ekf {
     const BenchFlows<T> flows = bench_flows(b, p, g, theta);
     Jacobian jac;
     jac.bench = sparse_state_jacobian(b, x, g, theta);
-    jac.mitral_per_scale = theta.mitral * mitral_forward_pa(p) / bench.mitral_resistance_pa_s_per_m3;
-    jac.aortic_per_scale = theta.aortic * aortic_forward_pa(p) / bench.aortic_resistance_pa_s_per_m3;
-    jac.systemic_per_scale = (p[kAoPressure] - p[kLaPressure]) / bench.systemic_resistance_pa_s_per_m3;
+    jac.flow_per_scale[kMitralPath] = theta.mitral * mitral_forward_pa(p) / bench.mitral_resistance_pa_s_per_m3;
+    jac.flow_per_scale[kAorticPath] = theta.aortic * aortic_forward_pa(p) / bench.aortic_resistance_pa_s_per_m3;
+    jac.flow_per_scale[kSystemicPath] = (p[kAoPressure] - p[kLaPressure]) / bench.systemic_resistance_pa_s_per_m3;
     x_.template head<kStateSize>() += dt_s * bench_state_rate(flows);
     propagate_covariance(jac, dt_s);
     add_process_noise(flows, dt_s, tuning);
@@ -200,13 +202,14 @@ class Ekf {
       row.predicted_pa = x[kBalanceGasMass] * row.h_a;
       return row;
     }
-    const int tank = (channel - 1) / 2;
-    row.a = 1 + 2 * tank;
-    row.b = row.a + 1;
-    const LiquidTankGeometry<T>& geometry = tank == 0 ? bench.lv : (tank == 1 ? bench.ao : bench.la);
+    int tank = 0;
+    while (kLiquidTanks[tank].gas_pressure != channel && kLiquidTanks[tank].bottom_pressure != channel) ++tank;
+    row.a = kLiquidTanks[tank].gas_mass;
+    row.b = kLiquidTanks[tank].liquid_volume;
+    const LiquidTankGeometry<T>& geometry = bench.tank(tank);
     const auto s = tank_sensitivity(bench, geometry, x[row.a], x[row.b]);
     const auto pressures = tank_pressures(bench, geometry, x[row.a], x[row.b]);
-    const bool bottom = channel == row.b;
+    const bool bottom = channel == kLiquidTanks[tank].bottom_pressure;
     row.h_a = s.gas_per_mass;
     row.h_b = bottom ? s.bottom_per_liquid_volume : s.gas_per_liquid_volume;
     row.predicted_pa = bottom ? pressures.bottom_pa : pressures.gas_pa;
@@ -244,13 +247,13 @@ class Ekf {
     const FilterState prior = x_;
     std::array<MeasurementRow, kPressureChannelCount> rows;
     rows[kBalancePressure] = measurement_row(bench, state(), kBalancePressure);
-    const LiquidTankGeometry<T>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
-    for (int t = 0; t < 3; ++t) {
-      const int gas = 1 + 2 * t, bottom = gas + 1;
-      const auto sens = tank_sensitivity(bench, *tanks[t], x_[gas], x_[bottom]);
-      const auto p = tank_pressures(bench, *tanks[t], x_[gas], x_[bottom]);
-      rows[gas] = {gas, bottom, sens.gas_per_mass, sens.gas_per_liquid_volume, p.gas_pa};
-      rows[bottom] = {gas, bottom, sens.gas_per_mass, sens.bottom_per_liquid_volume, p.bottom_pa};
+    for (int t = 0; t < kLiquidTankCount; ++t) {
+      const LiquidTank& tank = kLiquidTanks[t];
+      const int m = tank.gas_mass, v = tank.liquid_volume;
+      const auto sens = tank_sensitivity(bench, bench.tank(t), x_[m], x_[v]);
+      const auto p = tank_pressures(bench, bench.tank(t), x_[m], x_[v]);
+      rows[tank.gas_pressure] = {m, v, sens.gas_per_mass, sens.gas_per_liquid_volume, p.gas_pa};
+      rows[tank.bottom_pressure] = {m, v, sens.gas_per_mass, sens.bottom_per_liquid_volume, p.bottom_pa};
     }
     SampleVerdict verdict;
     int outside = 0;  // finite tank-channel innovations beyond the gate
@@ -386,10 +389,11 @@ class Ekf {
         return false;
       }
     }
-    const model::LiquidTankGeometry<T>* tanks[3] = {&bench.lv, &bench.ao, &bench.la};
-    for (int t = 0; t < 3; ++t) {
-      const T v = x_[2 + 2 * t];
-      if (!(v > T(0) && v < tanks[t]->total_volume_m3) || !(x_[1 + 2 * t] > T(0))) return false;
+    const model::LiquidTankGeometry<T>* tanks[model::kLiquidTankCount] = {&bench.tank(0), &bench.tank(1),
+                                                                          &bench.tank(2)};
+    for (int t = 0; t < model::kLiquidTankCount; ++t) {
+      const T v = x_[model::tank_liquid_index(t)];
+      if (!(v > T(0) && v < tanks[t]->total_volume_m3) || !(x_[model::tank_gas_index(t)] > T(0))) return false;
     }
     return x_[model::kBalanceGasMass] > T(0);
   }
@@ -397,47 +401,68 @@ class Ekf {
  private:
   static T square(T v) { return v * v; }
 
-  // ∂f/∂x of the filter: the bench's block, and the three liquid rows'
-  // derivatives by the conductance scales (each path's flow at c = 1).
+  // ∂f/∂x of the filter: the bench's block, and the liquid rows'
+  // derivatives by the conductance scales: ± each path's flow at c = 1
+  // (it leaves the path's `from` tank and enters its `to`).
   struct Jacobian {
     model::StateMatrix<T> bench;
-    T mitral_per_scale, aortic_per_scale, systemic_per_scale;
+    std::array<T, model::kLiquidPathCount> flow_per_scale;
     T operator()(int r, int l) const {
-      using namespace model;
-      if (l < kStateSize) return bench(r, l);
-      // V̇_LV = Q_m − Q_ao, V̇_AO = Q_ao − Q_sys, V̇_LA = Q_sys − Q_m.
-      switch (r * 16 + l) {
-        case kLvLiquidVolume * 16 + kMitralConductanceScale: return mitral_per_scale;
-        case kLvLiquidVolume * 16 + kAorticConductanceScale: return -aortic_per_scale;
-        case kAoLiquidVolume * 16 + kAorticConductanceScale: return aortic_per_scale;
-        case kAoLiquidVolume * 16 + kSystemicConductanceScale: return -systemic_per_scale;
-        case kLaLiquidVolume * 16 + kSystemicConductanceScale: return systemic_per_scale;
-        case kLaLiquidVolume * 16 + kMitralConductanceScale: return -mitral_per_scale;
-        default: return T(0);
-      }
+      if (l < model::kStateSize) return bench(r, l);
+      const int direction = kScaleDirection.rows[r][l - kFirstParameter];
+      const T flow = flow_per_scale[l - kFirstParameter];
+      return direction > 0 ? flow : (direction < 0 ? -flow : T(0));
     }
   };
 
-  // Structural non-zeros of ∂f/∂x, row by row (see bench_model.hpp); the
-  // parameter rows are zero (F's row there is the identity's).
+  // +1: the path's flow enters row r's tank, −1: it leaves it. Plain arrays:
+  // the unrolled loops below read them as constants.
+  struct ScaleDirection {
+    int rows[model::kStateSize][model::kLiquidPathCount];
+  };
+  static constexpr ScaleDirection kScaleDirection = [] {
+    using namespace model;
+    ScaleDirection d{};
+    for (int i = 0; i < kLiquidPathCount; ++i) {
+      d.rows[kLiquidTanks[kLiquidPaths[i].to].liquid_volume][i] = 1;
+      d.rows[kLiquidTanks[kLiquidPaths[i].from].liquid_volume][i] = -1;
+    }
+    return d;
+  }();
+
+  // Structural non-zeros of ∂f/∂x, row by row, in column order: the bench's
+  // (model::kStateJacobianPattern) and each liquid path's scale in the rows
+  // of the two tanks it joins. The parameter rows are zero (F's row there
+  // is the identity's).
+  // Plain arrays, sized to the longest row: the loops below, unrolled 8
+  // times, then read them as constants.
+  static constexpr int kLongestRow = 8;
   struct RowPattern {
     int count;
-    int columns[8];
+    int columns[kLongestRow];
   };
-  static constexpr RowPattern kPattern[kFilterStateSize] = {
-      {7, {0, 1, 2, 3, 4, 5, 6, 0}},  // ṁ1: P1 and every gas pressure fed from Tank 1
-      {3, {0, 1, 2, 0, 0, 0, 0, 0}},  // ṁ_LV: P1, P_LV,g
-      {8, {1, 2, 3, 4, 5, 6, 7, 8}},  // V̇_LV: P_LA, P_LV, P_AO; c_m, c_ao
-      {3, {0, 3, 4, 0, 0, 0, 0, 0}},  // ṁ_AO
-      {8, {1, 2, 3, 4, 5, 6, 8, 9}},  // V̇_AO: c_ao, c_sys
-      {3, {0, 5, 6, 0, 0, 0, 0, 0}},  // ṁ_LA
-      {8, {1, 2, 3, 4, 5, 6, 7, 9}},  // V̇_LA: c_m, c_sys
-      {0, {}},                        // c_m, c_ao, c_sys: random walks
-      {0, {}},
-      {0, {}},
+  struct Pattern {
+    RowPattern rows[kFilterStateSize];
   };
-  static_assert(kMitralConductanceScale == 7 && kAorticConductanceScale == 8 && kSystemicConductanceScale == 9,
-                "kPattern names the parameter columns");
+  static constexpr Pattern kPattern = [] {
+    using namespace model;
+    Pattern pattern{};
+    RowPattern* rows = pattern.rows;
+    for (int r = 0; r < kStateSize; ++r) {
+      for (int c = 0; c < kStateSize; ++c) {
+        if (kStateJacobianPattern[r].has[c]) rows[r].columns[rows[r].count++] = c;
+      }
+      for (int i = 0; i < kLiquidPathCount; ++i) {
+        if (kScaleDirection.rows[r][i] != 0) rows[r].columns[rows[r].count++] = kFirstParameter + i;
+      }
+    }
+    return pattern;
+  }();
+  static_assert([] {
+    int longest = 0;
+    for (const RowPattern& row : kPattern.rows) longest = row.count > longest ? row.count : longest;
+    return longest == kLongestRow;
+  }(), "the unroll pragmas of propagate_covariance cover the longest row");
 
   // P ← F·P·Fᵀ with F = I + Δt·J, exploiting J's pattern; upper triangle mirrored.
   void propagate_covariance(const Jacobian& jac, T dt_s) {
@@ -450,8 +475,8 @@ class Ekf {
       for (int c = 0; c < n; ++c) {
         T acc = T(0);
 #pragma GCC unroll 8
-        for (int e = 0; e < kPattern[r].count; ++e) {
-          const int l = kPattern[r].columns[e];
+        for (int e = 0; e < kPattern.rows[r].count; ++e) {
+          const int l = kPattern.rows[r].columns[e];
           acc += jac(r, l) * P_(l, c);
         }
         m(r, c) = P_(r, c) + dt_s * acc;
@@ -462,8 +487,8 @@ class Ekf {
       for (int i = 0; i <= j; ++i) {
         T acc = T(0);
 #pragma GCC unroll 8
-        for (int e = 0; e < kPattern[j].count; ++e) {
-          const int l = kPattern[j].columns[e];
+        for (int e = 0; e < kPattern.rows[j].count; ++e) {
+          const int l = kPattern.rows[j].columns[e];
           acc += m(i, l) * jac(j, l);
         }
         const T v = m(i, j) + dt_s * acc;
@@ -501,7 +526,7 @@ class Ekf {
   // Q = Σ_flows σ²·b·bᵀ, b the flow's incidence on the state (+1 into, −1 out of).
   void add_process_noise(const model::BenchFlows<T>& flows, T dt_s, const EkfTuning<T>& tuning) {
     using namespace model;
-    auto transfer = [&](int from, int to, T variance) {  // from/to < 0: outside the bench
+    auto transfer = [&](int from, int to, T variance) {  // kBoundary: outside the bench
       if (from >= 0) P_(from, from) += variance;
       if (to >= 0) P_(to, to) += variance;
       if (from >= 0 && to >= 0) {
@@ -514,19 +539,21 @@ class Ekf {
       const T sigma = tuning.gas_flow_relative * (f < T(0) ? -f : f) + tuning.gas_flow_floor_kg_per_s;
       return square(dt_s * sigma);
     };
-    transfer(-1, kBalanceGasMass, gas_variance(kSupplyValve));
-    transfer(kBalanceGasMass, kLvGasMass, gas_variance(kLvInletValve));
-    transfer(kLvGasMass, -1, gas_variance(kLvVentValve));
-    transfer(kBalanceGasMass, kLaGasMass, gas_variance(kLaInletValve));
-    transfer(kBalanceGasMass, kAoGasMass, gas_variance(kAoInletValve));
-    transfer(kLaGasMass, -1, gas_variance(kLaVentValve));
-    transfer(kAoGasMass, -1, gas_variance(kAoVentValve));
+    for_each_index<kGasValveCount>([&](auto v) {
+      constexpr int from = node(kGasValveLinks[v].from).mass, to = node(kGasValveLinks[v].to).mass;
+      transfer(from, to, gas_variance(v));
+    });
     const T liquid = square(dt_s * tuning.liquid_flow_m3_per_s);
-    transfer(kLaLiquidVolume, kLvLiquidVolume, liquid);  // mitral
-    transfer(kLvLiquidVolume, kAoLiquidVolume, liquid);  // aortic
-    transfer(kAoLiquidVolume, kLaLiquidVolume, liquid);  // systemic
+    for_each_index<kLiquidPathCount>([&](auto i) {
+      constexpr int from = kLiquidTanks[kLiquidPaths[i].from].liquid_volume;
+      constexpr int to = kLiquidTanks[kLiquidPaths[i].to].liquid_volume;
+      transfer(from, to, liquid);
+    });
     const T drift = square(dt_s * tuning.gas_mass_drift_kg_per_s);
-    for (int m : {kBalanceGasMass, kLvGasMass, kAoGasMass, kLaGasMass}) P_(m, m) += drift;
+    for_each_index<kMassNodes.size()>([&](auto i) {
+      constexpr int m = node(kMassNodes[i]).mass;
+      P_(m, m) += drift;
+    });
     const T walk = dt_s * square(tuning.path_conductance_walk_per_sqrt_s);
     for (int i = kFirstParameter; i < kFilterStateSize; ++i) P_(i, i) += walk;
   }

@@ -2,6 +2,8 @@
 // scenario files and the board configuration, not here: see docs/model.md §4.
 #pragma once
 
+#include "hmcl/model/bench_topology.hpp"
+
 namespace hmcl::model {
 
 // A rigid tank holding liquid under a gas cushion (LV, AO, LA).
@@ -26,6 +28,9 @@ struct BenchParameters {
   T mitral_resistance_pa_s_per_m3{};
   T aortic_resistance_pa_s_per_m3{};
   T systemic_resistance_pa_s_per_m3{};
+
+  // The geometry of tank `id` of kLiquidTanks.
+  const LiquidTankGeometry<T>& tank(int id) const { return id == kLvTank ? lv : (id == kAoTank ? ao : la); }
 
   T rt() const { return gas_constant_j_per_kg_k * temperature_k; }
   // Liquid head per unit volume, ρG/A (Pa/m³).

@@ -1,36 +1,13 @@
-// The bench's well-posed state (DESIGN §3): four gas masses and three liquid
-// volumes. Index i of the state pairs with index i of the pressure channels:
-// a gas mass sets the gas pressure of its tank, a liquid volume adds the head
-// that makes the bottom pressure. This is the paper's state of eq. 45 (with its
-// duplicated LA entries read as the seven distinct pressures), in mass form.
+// The Eigen types of the bench's state (the paper's eq. 45 in mass form, its
+// duplicated LA entries read as the seven distinct pressures), pressures,
+// valve conductances and Jacobians, numbered as model/bench_topology.hpp.
 #pragma once
 
 #include <Eigen/Core>
 
-#include "hmcl/bench_layout.hpp"
+#include "hmcl/model/bench_topology.hpp"
 
 namespace hmcl::model {
-
-inline constexpr int kStateSize = 7;
-
-enum StateIndex : int {
-  kBalanceGasMass = 0,  // m_1
-  kLvGasMass = 1,       // m_LV,g
-  kLvLiquidVolume = 2,  // V_LV
-  kAoGasMass = 3,       // m_AO,g
-  kAoLiquidVolume = 4,  // V_AO
-  kLaGasMass = 5,       // m_LA,g
-  kLaLiquidVolume = 6,  // V_LA
-};
-
-// The sensors and valves are numbered once, in hmcl/bench_layout.hpp; the
-// model re-exports the names its equations use (kLvPressure, kLvVentValve, …).
-using layout::PressureChannel;
-using enum layout::PressureChannel;
-using layout::GasValve;
-using enum layout::GasValve;
-using layout::kPressureChannelCount;
-using layout::kGasValveCount;
 
 template <typename T> using BenchState = Eigen::Matrix<T, kStateSize, 1>;
 template <typename T> using BenchPressures = Eigen::Matrix<T, kPressureChannelCount, 1>;

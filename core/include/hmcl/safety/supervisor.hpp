@@ -1,7 +1,8 @@
 // The safety supervisor runs every control step before outputs are applied.
 // Any fault it finds is latched until an explicit clear_faults (and only
 // clears if the condition is gone); while latched the valves are held in the
-// safe state: every inlet (g1, g2, g4, g5) shut, every vent (g3, g6, g7) open.
+// safe state: the supply and every inlet shut, every vent open (which valve
+// is which: model/bench_topology.hpp).
 #pragma once
 
 #include <array>
@@ -121,18 +122,16 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
   return now;
 }
 
-// Inlets shut, vents fully open.
+// Supply and inlets shut, vents fully open.
 template <typename T>
 model::GasConductances<T> safe_state_conductances(const model::GasConductances<T>& g_max) {
   model::GasConductances<T> g = model::GasConductances<T>::Zero();
-  g[model::kLvVentValve] = g_max[model::kLvVentValve];
-  g[model::kLaVentValve] = g_max[model::kLaVentValve];
-  g[model::kAoVentValve] = g_max[model::kAoVentValve];
+  model::for_each_index<model::kGasValveCount>([&](auto v) {
+    if constexpr (model::is_vent(v)) g[v] = g_max[v];
+  });
   return g;
 }
 
-inline bool is_vent(int valve) {
-  return valve == model::kLvVentValve || valve == model::kLaVentValve || valve == model::kAoVentValve;
-}
+using model::is_vent;
 
 }  // namespace hmcl::safety

@@ -14,6 +14,7 @@
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/hal/bench_channels.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
+#include "hmcl/model/bench_topology.hpp"
 #include "hmcl/stm32f7/adc.hpp"
 #include "hmcl/stm32f7/clock_tree.hpp"
 #include "hmcl/stm32f7/gpio.hpp"
@@ -107,13 +108,11 @@ inline constexpr io::SensorCalibration<float> kDefaultCalibration = [] {
 }();
 
 // ---------------------------------------------------------------- valves
-enum class ValveRole : std::uint8_t { inlet, vent };
-
+// What each valve joins, and so whether it vents, is model::kGasValveLinks
+// (hmcl/model/bench_topology.hpp); the wiring only says how it is driven.
 struct ValveWiring {
   GasValve valve;
   std::string_view name;
-  std::string_view path;  // what the valve connects (DESIGN.md §1)
-  ValveRole role;
   bool normally_closed;  // true: no current = closed
   Pin pin;
   std::string_view connector;
@@ -128,20 +127,13 @@ inline constexpr std::uint8_t kAfTim12 = 9;  // AF9: TIM12/13/14
 // Three timers, all PWM at the same frequency. g2/g3, the LV pair the
 // controller moves most, share TIM8 so they update on the same edge.
 inline constexpr std::array<ValveWiring, layout::kGasValveCount> kValves{{
-    {layout::kSupplyValve, "g1", "compressor -> Tank 1", ValveRole::inlet, true, {Port::c, 6}, "CN4 D1",
-     {stm32f7::base::tim8, 1, true}, kAfTim8},
-    {layout::kLvInletValve, "g2", "Tank 1 -> LV", ValveRole::inlet, true, {Port::c, 7}, "CN4 D0",
-     {stm32f7::base::tim8, 2, true}, kAfTim8},
-    {layout::kLvVentValve, "g3", "LV -> atmosphere", ValveRole::vent, true, {Port::i, 2}, "CN7 D8",
-     {stm32f7::base::tim8, 4, true}, kAfTim8},
-    {layout::kLaInletValve, "g4", "Tank 1 -> LA", ValveRole::inlet, true, {Port::b, 8}, "CN7 D15",
-     {stm32f7::base::tim4, 3, false}, kAfTim4},
-    {layout::kAoInletValve, "g5", "Tank 1 -> AO", ValveRole::inlet, true, {Port::b, 9}, "CN7 D14",
-     {stm32f7::base::tim4, 4, false}, kAfTim4},
-    {layout::kLaVentValve, "g6", "LA -> atmosphere", ValveRole::vent, true, {Port::h, 6}, "CN4 D6",
-     {stm32f7::base::tim12, 1, false}, kAfTim12},
-    {layout::kAoVentValve, "g7", "AO -> atmosphere", ValveRole::vent, true, {Port::b, 15}, "CN7 D11",
-     {stm32f7::base::tim12, 2, false}, kAfTim12},
+    {layout::kSupplyValve, "g1", true, {Port::c, 6}, "CN4 D1", {stm32f7::base::tim8, 1, true}, kAfTim8},
+    {layout::kLvInletValve, "g2", true, {Port::c, 7}, "CN4 D0", {stm32f7::base::tim8, 2, true}, kAfTim8},
+    {layout::kLvVentValve, "g3", true, {Port::i, 2}, "CN7 D8", {stm32f7::base::tim8, 4, true}, kAfTim8},
+    {layout::kLaInletValve, "g4", true, {Port::b, 8}, "CN7 D15", {stm32f7::base::tim4, 3, false}, kAfTim4},
+    {layout::kAoInletValve, "g5", true, {Port::b, 9}, "CN7 D14", {stm32f7::base::tim4, 4, false}, kAfTim4},
+    {layout::kLaVentValve, "g6", true, {Port::h, 6}, "CN4 D6", {stm32f7::base::tim12, 1, false}, kAfTim12},
+    {layout::kAoVentValve, "g7", true, {Port::b, 15}, "CN7 D11", {stm32f7::base::tim12, 2, false}, kAfTim12},
 }};
 
 // Output code 0..4095 = PWM duty 0..100 % = 0..3.3 V average into an external
@@ -168,7 +160,7 @@ static_assert(kPwmFrequencyHz > 20'000, "PWM above the audible range and far abo
 
 // Safe state: inlets closed, vents open, whatever kind of valve each one is.
 constexpr std::uint16_t safe_code(const ValveWiring& wiring) {
-  const bool want_open = wiring.role == ValveRole::vent;
+  const bool want_open = model::is_vent(wiring.valve);
   const bool energise = want_open == wiring.normally_closed;
   return energise ? kValveFullScaleCode : std::uint16_t{0};
 }
