@@ -9,6 +9,11 @@
 
 namespace hmcl::control {
 
+static_assert(model::kBalanceTankDraw.count == 3 && model::kBalanceTankDraw.valves[0] == model::kLvInletValve &&
+                  model::kBalanceTankDraw.valves[1] == model::kLaInletValve &&
+                  model::kBalanceTankDraw.valves[2] == model::kAoInletValve,
+              "supply_conductance's draw is Tank 1's valves of the topology, in valve order");
+
 template <typename T>
 T clamp_conductance(T g, T g_max) {
   if (!(g > T(0))) return T(0);  // also maps NaN to closed
@@ -19,9 +24,11 @@ template <typename T>
 T supply_conductance(const model::BenchParameters<T>& bench, const model::BenchPressures<T>& p,
                      const model::GasConductances<T>& g, T p1_ref_pa, T a_p1, T dt_s, T g1_max) {
   const T p1 = p[model::kBalancePressure];
-  const T draw = model::sum_over<model::kBalanceTankDraw, false, T>([&](auto v) {
-    return g[v] * (p1 - p[model::node(model::kGasValveLinks[v].to).pressure]);
-  });
+  // Written out for the compiler (the table walk cost the M7 step a few
+  // instructions); pinned to the topology by the static_assert below.
+  const T draw = g[model::kLvInletValve] * (p1 - p[model::kLvGasPressure]) +
+                 g[model::kLaInletValve] * (p1 - p[model::kLaGasPressure]) +
+                 g[model::kAoInletValve] * (p1 - p[model::kAoGasPressure]);
   const T drive = bench.compressor_pressure_pa - p1;
   if (!(drive > T(0))) return T(0);
   const T wanted_p1 = p1_ref_pa - a_p1 * (p1_ref_pa - p1);
