@@ -94,7 +94,7 @@ TEST(BoardTables, SafeStateClosesInletsAndOpensVents) {
     const bool open = energised == valve.normally_closed;
     EXPECT_EQ(open, model::is_vent(valve.valve)) << valve.name;
   }
-  // DESIGN.md §1: g1, g2, g4, g5 feed gas in; g3, g6, g7 vent.
+  // docs/architecture.md §1: g1, g2, g4, g5 feed gas in; g3, g6, g7 vent.
   EXPECT_EQ(kSafeValveCodes, (hal::ValveCodes{0, 0, 4095, 0, 0, 4095, 4095}));
 }
 

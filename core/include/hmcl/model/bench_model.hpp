@@ -1,4 +1,4 @@
-// The continuous model of the bench in its well-posed form (DESIGN §3):
+// The continuous model of the bench in its well-posed form (docs/model.md §2):
 //   ṁ_1    = g1(P_c − P_1) − g2(P_1 − P_LV,g) − g4(P_1 − P_LA,g) − g5(P_1 − P_AO,g)
 //   ṁ_LV,g = g2(P_1 − P_LV,g) − g3(P_LV,g − P_out)                       (eq. 13–14)
 //   ṁ_AO,g = g5(P_1 − P_AO,g) − g7(P_AO,g − P_out)                       (eq. 30–31)

@@ -18,7 +18,7 @@
 
 namespace hmcl::model {
 
-// The well-posed state (DESIGN §3): four gas masses and three liquid volumes.
+// The well-posed state (docs/model.md §2): four gas masses and three liquid volumes.
 inline constexpr int kStateSize = 7;
 
 enum StateIndex : int {
