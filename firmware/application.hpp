@@ -392,7 +392,7 @@ class Application {
     const UploadGate gate = locked_in_safe_state() ? UploadGate::locked_in_safe_state
                             : Ctl::running(state_) ? UploadGate::running
                                                    : UploadGate::open;
-    telemetry::ConfigAck ack = upload_.take(chunk, gate, config_.board_constraints,
+    telemetry::ConfigAck ack = upload_.take(chunk, gate, config_.board_constraints, controller_config_,
                                             [this](const auto& decoded, std::uint16_t crc) { apply(decoded, crc); });
     if (ack.result == telemetry::ConfigResult::rejected_invalid_blob) ++counters_.configs_rejected;
     ack.config_crc = config_.config_crc;

@@ -29,9 +29,11 @@ class ConfigUpload {
  public:
   // The ack's config_crc is the application's to fill. `apply(config, crc)`
   // is called with a decoded, valid configuration before the ack says applied.
+  // `active` is the configuration in effect (AcceptsConfigBlob).
   template <typename Apply>
   telemetry::ConfigAck take(const telemetry::ConfigChunk& chunk, UploadGate gate,
-                            const config::BoardConstraints& board, const Apply& apply) {
+                            const config::BoardConstraints& board, const typename Ctl::Config& active,
+                            const Apply& apply) {
     using telemetry::ConfigResult;
     telemetry::ConfigAck ack{};
     auto answer = [&](ConfigResult result) {
@@ -57,7 +59,8 @@ class ConfigUpload {
 
     next_offset_ = 0;  // complete: the next upload starts over, whatever happens now
     typename Ctl::Config candidate{};
-    const config::DecodeResult decoded = Ctl::decode_config(std::span<const std::uint8_t>{bytes_}, board, candidate);
+    const config::DecodeResult decoded =
+        Ctl::decode_config(std::span<const std::uint8_t>{bytes_}, board, active, candidate);
     if (!decoded.ok()) {
       ack.blob_error = static_cast<std::uint8_t>(decoded.error.error);
       ack.field = static_cast<std::uint8_t>(decoded.error.field);
@@ -75,9 +78,9 @@ class ConfigUpload {
 
 // Controllers without a blob configuration answer every chunk so.
 struct NoConfigUpload {
-  template <typename Apply>
+  template <typename Config, typename Apply>
   telemetry::ConfigAck take(const telemetry::ConfigChunk&, UploadGate, const config::BoardConstraints&,
-                            const Apply&) {
+                            const Config&, const Apply&) {
     telemetry::ConfigAck ack{};
     ack.result = telemetry::ConfigResult::not_supported;
     return ack;

@@ -56,13 +56,16 @@ concept FillsTelemetry = Controller<C> && requires(const typename C::State& stat
 // Optional: a controller whose configuration is a config blob
 // (config/control_config_blob.hpp) takes new configurations over the link
 // (ConfigChunk frames) while stopped. decode_config() checks the blob and
-// that it fits the board; sensor_calibration() is the counts -> Pa line the
-// configuration holds, for the gauge pressures in Telemetry.
+// that it fits the board; it is given the configuration in effect, for a
+// controller whose configuration no blob holds (the host's double core takes
+// only the blob of its own, docs/formats.md, "Logs"). sensor_calibration() is
+// the counts -> Pa line the configuration holds, for the gauge pressures in
+// Telemetry.
 template <typename C>
 concept AcceptsConfigBlob =
     Controller<C> && requires(std::span<const std::uint8_t> blob, const config::BoardConstraints& board,
                               typename C::Config& decoded, const typename C::Config& active) {
-      { C::decode_config(blob, board, decoded) } -> std::same_as<config::DecodeResult>;
+      { C::decode_config(blob, board, active, decoded) } -> std::same_as<config::DecodeResult>;
       { C::sensor_calibration(active) } -> std::convertible_to<io::SensorCalibration<float>>;
     };
 

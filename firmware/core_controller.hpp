@@ -53,7 +53,7 @@ struct CoreController {
 
   // The blob is for ControlConfig<float> only.
   static config::DecodeResult decode_config(std::span<const std::uint8_t> blob, const config::BoardConstraints& board,
-                                            Config& decoded)
+                                            const Config& /*active*/, Config& decoded)
     requires std::same_as<T, float>
   {
     return config::decode_for_board(blob, board, decoded);

@@ -6,7 +6,16 @@
 #include <cstdio>
 #include <sstream>
 
+#include "firmware/application.hpp"
+#include "firmware/core_controller.hpp"
 #include "hmcl/config/control_config_blob.hpp"
+#include "hmcl/hal/host/fake_control_tick.hpp"
+#include "hmcl/hal/host/fake_cycle_counter.hpp"
+#include "hmcl/hal/host/fake_pressure_adc.hpp"
+#include "hmcl/hal/host/fake_serial_link.hpp"
+#include "hmcl/hal/host/fake_valve_driver.hpp"
+#include "hmcl/hal/host/fake_watchdog.hpp"
+#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/sim/control_config.hpp"
 
 namespace hmcl::sim {
@@ -39,15 +48,15 @@ telemetry::ValveCommand expected_frame(const control::ValveOutputs<float>& out) 
   return frame;
 }
 
-DriveStep drive_step_from(const telemetry::ValveCommand& frame, const control::ControlState<float>& mirror,
-                          const control::ControlConfig<float>& mirror_config) {
+// What the plant and the CSV take from the target's valve frame; what the
+// controller knew is added by the caller.
+DriveStep drive_step_from(const telemetry::ValveCommand& frame) {
   DriveStep d;
   d.drives_valve_codes = true;
   d.dac_codes = frame.dac_codes;
   for (int i = 0; i < layout::kGasValveCount; ++i) d.conductances[i] = double(frame.conductance[static_cast<std::size_t>(i)]);
   d.status = frame.status;
   d.fault_code = frame.fault_code;
-  describe_core_step(d, mirror, mirror_config);
   return d;
 }
 
@@ -93,8 +102,8 @@ std::vector<std::uint8_t> configuration_blob(const Scenario& scenario, std::uint
 }
 
 LockstepDrive::LockstepDrive(const Scenario& scenario, std::unique_ptr<ByteLink> link, LinkLogWriter* log,
-                             LockstepTimeouts timeouts)
-    : link_(std::move(link)), log_(log), timeouts_(timeouts) {
+                             LockstepTimeouts timeouts, ControllerDescription describe_controller)
+    : link_(std::move(link)), log_(log), timeouts_(timeouts), describe_controller_(std::move(describe_controller)) {
   report_.target = link_->describe();
   blob_ = configuration_blob(scenario, &blob_crc_);
   // The mirror runs the configuration the target will run: the blob, decoded.
@@ -204,6 +213,10 @@ void LockstepDrive::upload_configuration() {
         reason += ": " + describe_blob_error({static_cast<config::BlobError>(ack.blob_error),
                                              static_cast<config::Field>(ack.field), ack.index});
       }
+      if (report_.hello.board_id == telemetry::BoardId::host_simulation &&
+          ack.result == telemetry::ConfigResult::rejected_invalid_blob) {
+        reason += " (a host simulation's double core takes only the blob of its own scenario)";
+      }
       throw LinkError("the target refused the configuration (chunk at offset " + std::to_string(chunk.offset) +
                       "): " + reason);
     }
@@ -223,7 +236,7 @@ void LockstepDrive::start_run(long period_index) {
     throw LinkError(std::string("the target refused start after period ") + std::to_string(period_index) + ": " +
                     telemetry::to_string(ack.result));
   }
-  control::apply_command(mirror_state_, mirror_config_, telemetry::CommandCode::start, 0.0f);
+  if (!describe_controller_) control::apply_command(mirror_state_, mirror_config_, telemetry::CommandCode::start, 0.0f);
 }
 
 telemetry::CommandResult LockstepDrive::command(telemetry::CommandCode code, float value) {
@@ -236,7 +249,7 @@ telemetry::CommandResult LockstepDrive::command(telemetry::CommandCode code, flo
     throw LinkError(std::string("the target acknowledged ") + telemetry::to_string(ack.command) + " instead of " +
                     telemetry::to_string(code));
   }
-  (void)control::apply_command(mirror_state_, mirror_config_, code, value);
+  if (!describe_controller_) (void)control::apply_command(mirror_state_, mirror_config_, code, value);
   return ack.result;
 }
 
@@ -281,14 +294,19 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
     throw LinkError("the ValveCommand of period " + std::to_string(k) + " has the wrong sequence: expected " +
                     std::to_string(sample_sequence) + " (the SensorSample's), got " + std::to_string(reply_sequence));
   }
-  io::SensorSample in;
-  in.counts = sample.counts;
-  in.valid_mask = sample.valid_mask;
-  const auto mirror = control::step(mirror_state_, mirror_config_, in);
-  compare_with_mirror(k, frame, mirror);
   report_.step_cycles.push_back(frame.step_cycles);
   ++report_.periods;
-  DriveStep d = drive_step_from(frame, mirror_state_, mirror_config_);
+  DriveStep d = drive_step_from(frame);
+  if (describe_controller_) {
+    describe_controller_(d);
+  } else {
+    io::SensorSample in;
+    in.counts = sample.counts;
+    in.valid_mask = sample.valid_mask;
+    const auto mirror = control::step(mirror_state_, mirror_config_, in);
+    compare_with_mirror(k, frame, mirror);
+    describe_core_step(d, mirror_state_, mirror_config_);
+  }
   if (k == 0) start_run(k);  // the EKF has started on this first sample; now the run can
   return d;
 }
@@ -297,75 +315,168 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
 
 namespace {
 
+// The double core as the in-process target's controller. A config blob holds
+// a float configuration, which cannot configure the double core; so it takes
+// the one blob that stands for its own configuration (the float
+// configuration of the same scenario, what hmcl-export-config gives), byte
+// for byte, and keeps its own numbers. Any other blob is refused as not for
+// this board.
+struct DoubleCoreOfTheScenario : firmware::CoreController<double> {
+  struct Config : control::ControlConfig<double> {
+    std::vector<std::uint8_t> blob;                  // configuration_blob() of the scenario
+    io::SensorCalibration<float> blob_sensors{};     // the blob's, for the gauge pressures in Telemetry
+  };
+
+  static config::DecodeResult decode_config(std::span<const std::uint8_t> blob, const config::BoardConstraints& board,
+                                            const Config& active, Config& decoded) {
+    config::Config as_float{};
+    config::DecodeResult result = config::decode_for_board(blob, board, as_float);
+    if (!result.ok()) return result;
+    if (!std::ranges::equal(blob, active.blob)) {
+      result.error = {config::BlobError::board_mismatch, config::Field::none, 0};
+      return result;
+    }
+    decoded = active;
+    return result;
+  }
+  static io::SensorCalibration<float> sensor_calibration(const Config& active) { return active.blob_sensors; }
+};
+static_assert(firmware::AcceptsConfigBlob<DoubleCoreOfTheScenario>);
+
+// The board a host simulation is: the scenario's own tick, ADC and valve drive.
+config::BoardConstraints host_board(const control::ControlConfig<float>& c) {
+  return {c.control_period_s, c.sensors.full_scale_counts, c.valves[0].full_scale_code,
+          c.valves[0].full_scale_current_ma};
+}
+
+// What the core drives in its safe state (control::step: inlets shut, vents
+// fully open), so that the application's safe state is the core's.
+template <typename T>
+hal::ValveCodes core_safe_codes(const control::ControlConfig<T>& c) {
+  hal::ValveCodes codes{};
+  for (int v = 0; v < layout::kGasValveCount; ++v) {
+    if (safety::is_vent(v)) codes[static_cast<std::size_t>(v)] = c.valves[v].full_scale_code;
+  }
+  return codes;
+}
+
+// The firmware's Application in lockstep on the host fakes, as the far end of
+// a ByteLink: what is written to it is received by the application; a read
+// runs the application once and returns what it sent. It never waits.
+template <firmware::Controller Ctl>
+class InProcessApplication final : public ByteLink {
+ public:
+  using App = firmware::Application<hal::host::FakePressureAdc, hal::host::FakeValveDriver,
+                                    hal::host::FakeControlTick, hal::host::FakeSerialLink, hal::host::FakeWatchdog,
+                                    hal::host::FakeCycleCounter, Ctl>;
+
+  InProcessApplication(const typename Ctl::Config& controller_config, const firmware::ApplicationConfig& config,
+                       const hal::ValveCodes& safe_codes)
+      : valves_(safe_codes), app_({adc_, valves_, tick_, link_, watchdog_, cycles_}, controller_config, config) {
+    app_.begin();
+  }
+
+  void write(std::span<const std::uint8_t> bytes) override { link_.inject(bytes); }
+
+  std::size_t read(std::span<std::uint8_t> buffer, milliseconds) override {
+    if (unread_.empty()) {
+      (void)app_.poll();
+      for (const auto& batch : link_.sent_frames()) unread_.insert(unread_.end(), batch.begin(), batch.end());
+      link_.clear_sent();
+    }
+    const std::size_t n = std::min(buffer.size(), unread_.size());
+    std::copy_n(unread_.begin(), n, buffer.begin());
+    unread_.erase(unread_.begin(), unread_.begin() + static_cast<std::ptrdiff_t>(n));
+    return n;
+  }
+
+  std::string describe() const override { return "in-process Application"; }
+  const App& app() const { return app_; }
+
+ private:
+  hal::host::FakePressureAdc adc_;  // unused in lockstep: the samples come as frames
+  hal::host::FakeValveDriver valves_;
+  hal::host::FakeControlTick tick_;
+  hal::host::FakeSerialLink link_;
+  hal::host::FakeWatchdog watchdog_;
+  hal::host::FakeCycleCounter cycles_;  // 0 per read: step_cycles 0, as a host has no target's count
+  App app_;
+  std::vector<std::uint8_t> unread_;
+};
+
+// `--target host --log`: the lockstep drive against the firmware's
+// Application in process, with the host core, so the log holds the frames
+// the application sends. The CSV and summary describe the application's own
+// controller, as the closed-loop drive describes its core.
+template <firmware::Controller Ctl>
 class LoggedHostDrive final : public Drive {
  public:
-  LoggedHostDrive(const Scenario& scenario, LinkLogWriter& log) : inner_(make_closed_loop_drive(scenario)), log_(log) {
-    std::uint16_t crc = 0;
-    const auto blob = configuration_blob(scenario, &crc);
-    telemetry::Hello hello{};
-    hello.firmware_version = telemetry::make_firmware_version(HMCL_VERSION_MAJOR, HMCL_VERSION_MINOR, HMCL_VERSION_PATCH);
-    hello.config_crc = crc;
-    hello.board_id = telemetry::BoardId::host_simulation;
-    log_.record(hello, target_sequence_++);
-    for (const telemetry::ConfigChunk& chunk : chunks_of(blob)) {
-      log_.record(chunk, host_sequence_++);
-      telemetry::ConfigAck ack{};
-      const std::size_t end = std::size_t{chunk.offset} + chunk.length;
-      ack.result = end == blob.size() ? telemetry::ConfigResult::applied : telemetry::ConfigResult::chunk_stored;
-      ack.next_offset = static_cast<std::uint16_t>(end == blob.size() ? 0 : end);
-      ack.config_crc = crc;
-      log_.record(ack, target_sequence_++);
-    }
-  }
+  LoggedHostDrive(const Scenario& scenario, std::unique_ptr<InProcessApplication<Ctl>> target, LinkLogWriter& log)
+      : target_(*target),
+        lockstep_(scenario, std::move(target), &log, {}, [this](DriveStep& d) { describe_controller(d); }) {}
 
-  DriveStep step(long k, const AdcSample& sample) override {
-    const std::uint32_t sample_sequence = host_sequence_++;
-    log_.record(sensor_frame(sample), sample_sequence);
-    DriveStep d = inner_->step(k, sample);
-    telemetry::ValveCommand frame{};
-    frame.dac_codes = d.dac_codes;
-    for (int v = 0; v < layout::kGasValveCount; ++v) frame.conductance[static_cast<std::size_t>(v)] = float(d.conductances[v]);
-    frame.status = static_cast<std::uint16_t>(d.status);
-    frame.fault_code = static_cast<std::uint16_t>(d.fault_code);
-    log_.record(frame, sample_sequence);  // echoes the sample, as a lockstep target does
-    if (k == 0) {  // the closed-loop drive starts the run after its first step
-      telemetry::Command start{};
-      start.command = telemetry::CommandCode::start;
-      log_.record(start, host_sequence_++);
-      telemetry::CommandAck ack{};
-      ack.command = telemetry::CommandCode::start;
-      ack.result = telemetry::CommandResult::ok;
-      ack.value = 1.0f;  // what control::apply_command answers to start
-      log_.record(ack, target_sequence_++);
-    }
-    return d;
-  }
-
+  DriveStep step(long k, const AdcSample& sample) override { return lockstep_.step(k, sample); }
   telemetry::CommandResult command(telemetry::CommandCode code, float value) override {
-    telemetry::Command frame{};
-    frame.command = code;
-    frame.value = value;
-    log_.record(frame, host_sequence_++);
-    const telemetry::CommandResult result = inner_->command(code, value);
-    telemetry::CommandAck ack{};
-    ack.command = code;
-    ack.result = result;
-    ack.value = value;  // the core's value in effect is not visible through Drive; the request is
-    log_.record(ack, target_sequence_++);
-    return result;
+    return lockstep_.command(code, value);
   }
 
  private:
-  std::unique_ptr<Drive> inner_;
-  LinkLogWriter& log_;
-  std::uint32_t host_sequence_ = 0;
-  std::uint32_t target_sequence_ = 0;
+  void describe_controller(DriveStep& d) const {
+    // The CSV's status is the core's, as in a run without --log.
+    d.status &= ~unsigned{sb::kLockstep};
+    describe_core_step(d, target_.app().controller_state(), target_.app().controller_config());
+  }
+
+  const InProcessApplication<Ctl>& target_;
+  LockstepDrive lockstep_;
 };
+
+firmware::ApplicationConfig host_application_config(const control::ControlConfig<float>& blob_config,
+                                                    std::uint16_t crc) {
+  firmware::ApplicationConfig c;
+  c.control_period_s = blob_config.control_period_s;
+  c.telemetry_divider = 0;  // a lockstep stream is request and reply only (docs/formats.md, "Lockstep")
+  c.calibration = blob_config.sensors;
+  c.board_id = telemetry::BoardId::host_simulation;
+  c.firmware_version = telemetry::make_firmware_version(HMCL_VERSION_MAJOR, HMCL_VERSION_MINOR, HMCL_VERSION_PATCH);
+  c.config_crc = crc;
+  c.board_constraints = host_board(blob_config);
+  c.lockstep = true;
+  return c;
+}
+
+// Calls `use` with the in-process target of the scenario's core, on its
+// configuration and CRC (which the upload then confirms).
+template <typename Use>
+auto with_in_process_target(const Scenario& scenario, const Use& use) {
+  std::uint16_t crc = 0;
+  auto blob = configuration_blob(scenario, &crc);
+  const control::ControlConfig<float> blob_config = control_config<float>(scenario);
+  const firmware::ApplicationConfig app_config = host_application_config(blob_config, crc);
+  if (scenario.core_scalar == CoreScalar::float32) {
+    return use(std::make_unique<InProcessApplication<firmware::CoreController<float>>>(
+        blob_config, app_config, core_safe_codes(blob_config)));
+  }
+  const DoubleCoreOfTheScenario::Config config{control_config<double>(scenario), std::move(blob), blob_config.sensors};
+  return use(std::make_unique<InProcessApplication<DoubleCoreOfTheScenario>>(config, app_config,
+                                                                            core_safe_codes(config)));
+}
+
+template <firmware::Controller Ctl>
+std::unique_ptr<Drive> logged_host_drive(const Scenario& scenario, std::unique_ptr<InProcessApplication<Ctl>> target,
+                                         LinkLogWriter& log) {
+  return std::make_unique<LoggedHostDrive<Ctl>>(scenario, std::move(target), log);
+}
 
 }  // namespace
 
+std::unique_ptr<ByteLink> make_in_process_target(const Scenario& scenario) {
+  return with_in_process_target(scenario, [](auto target) -> std::unique_ptr<ByteLink> { return target; });
+}
+
 std::unique_ptr<Drive> make_logged_host_drive(const Scenario& scenario, LinkLogWriter& log) {
-  return std::make_unique<LoggedHostDrive>(scenario, log);
+  return with_in_process_target(
+      scenario, [&](auto target) { return logged_host_drive(scenario, std::move(target), log); });
 }
 
 }  // namespace hmcl::sim

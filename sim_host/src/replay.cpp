@@ -242,8 +242,14 @@ class Replayer {
       return;
     }
     const auto& want = pending_->out;
-    // A target in lockstep sets the lockstep bit; the core does not know it is in lockstep.
-    const auto status = static_cast<std::uint16_t>(want.status | (from_target_ ? sb::kLockstep : 0u));
+    // An application in lockstep sets the lockstep bit; the core does not know it is in lockstep.
+    // Whether the log's was is the first ValveCommand's to say: a target's and a host
+    // run's logs have the bit, host logs written before the host ran the application not.
+    if (!lockstep_known_) {
+      lockstep_ = (got.status & sb::kLockstep) != 0;
+      lockstep_known_ = true;
+    }
+    const auto status = static_cast<std::uint16_t>(want.status | (lockstep_ ? sb::kLockstep : 0u));
     bool matches = sequence == pending_->sequence && got.dac_codes == want.dac_codes && got.status == status &&
                    got.fault_code == want.fault_code;
     for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
@@ -342,6 +348,8 @@ class Replayer {
   control::ControlState<float> state_{};
   bool configured_ = false;
   bool from_target_ = false;
+  bool lockstep_known_ = false;  // from the first ValveCommand on
+  bool lockstep_ = false;
   std::string recent_bad_frame_;  // the first since the last SensorSample or the upload's start
   std::uint64_t bad_frames_at_last_exchange_ = 0;
   std::vector<std::uint32_t> cycles_;

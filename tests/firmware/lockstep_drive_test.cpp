@@ -372,17 +372,29 @@ TEST(LinkLog, KeepsWhatWasRecordedAsPartialWhenTheRunFails) {
   EXPECT_TRUE(fs::exists(path));
 }
 
-TEST(LinkLog, AHostRunRecordsTheStreamATargetWouldHaveProduced) {
-  const ScratchFolder scratch;
-  const std::string path = scratch.file("host.log");
-  const sim::Scenario scenario = load_named_scenario("pv", {"duration_s=7", "core_scalar=float"});
+// The frames of a logged host run with the core `core_scalar`, and its summary.
+struct LoggedHostRun {
+  std::vector<sim::LoggedFrame> frames;
+  sim::RunSummary summary;
+};
+LoggedHostRun logged_host_run(const ScratchFolder& scratch, const std::string& core_scalar) {
+  const std::string path = scratch.file("host-" + core_scalar + ".log");
+  const sim::Scenario scenario = load_named_scenario("pv", {"duration_s=7", "core_scalar=" + core_scalar});
+  LoggedHostRun run;
   {
     sim::LinkLogWriter log(path);
     auto drive = sim::make_logged_host_drive(scenario, log);
-    (void)sim::run_scenario(scenario, {std::nullopt, true}, *drive);
+    run.summary = sim::run_scenario(scenario, {std::nullopt, true}, *drive);
     log.commit();
   }
-  const auto frames = sim::read_link_log(path);
+  run.frames = sim::read_link_log(path);
+  return run;
+}
+
+TEST(LinkLog, AHostRunRecordsTheFramesTheFirmwareApplicationSends) {
+  const ScratchFolder scratch;
+  const LoggedHostRun run = logged_host_run(scratch, "float");
+  const auto& frames = run.frames;
   ASSERT_EQ(frames.size(), 1u + 2u * 17u + 2u * 7000u + 2u);
   for (const auto& frame : frames) ASSERT_TRUE(frame.decoded.ok()) << "byte " << frame.offset;
   auto type = [&](std::size_t i) { return frames[i].decoded.message.type; };
@@ -393,14 +405,67 @@ TEST(LinkLog, AHostRunRecordsTheStreamATargetWouldHaveProduced) {
     EXPECT_EQ(type(i), MessageType::config_chunk);
     EXPECT_EQ(type(i + 1), MessageType::config_ack);
   }
+  std::uint16_t crc = 0;
+  (void)sim::configuration_blob(load_named_scenario("pv"), &crc);
   EXPECT_EQ(frames[34].decoded.message.get_if<telemetry::ConfigAck>()->result, telemetry::ConfigResult::applied);
+  EXPECT_EQ(frames[34].decoded.message.get_if<telemetry::ConfigAck>()->config_crc, crc);
   EXPECT_EQ(type(35), MessageType::sensor_sample);
   EXPECT_EQ(type(36), MessageType::valve_command);
   EXPECT_EQ(frames[36].decoded.message.sequence, frames[35].decoded.message.sequence);
   EXPECT_EQ(type(37), MessageType::command);
   EXPECT_EQ(type(38), MessageType::command_ack);
+  EXPECT_EQ(frames[38].decoded.message.get_if<telemetry::CommandAck>()->result, telemetry::CommandResult::ok);
   EXPECT_EQ(type(39), MessageType::sensor_sample);
   EXPECT_EQ(type(frames.size() - 1), MessageType::valve_command);
+  // Every ValveCommand is the application's: it says lockstep, as QEMU's do.
+  for (const auto& frame : frames) {
+    if (const auto* valve = frame.decoded.message.get_if<telemetry::ValveCommand>()) {
+      ASSERT_NE(valve->status & telemetry::status_bits::kLockstep, 0u) << "byte " << frame.offset;
+    }
+  }
+  // And the run is the one without --log.
+  const sim::RunSummary unlogged =
+      sim::run_scenario(load_named_scenario("pv", {"duration_s=7", "core_scalar=float"}), {std::nullopt, true});
+  EXPECT_EQ(run.summary.v_lv_tracking_rmse_ml, unlogged.v_lv_tracking_rmse_ml);
+  EXPECT_EQ(run.summary.sv_ml, unlogged.sv_ml);
+}
+
+// The double core runs in the application too: it confirms its own blob and
+// keeps its double numbers, so the run is the double core's without --log.
+TEST(LinkLog, AHostRunWithTheDoubleCoreIsTheDoubleCoresRun) {
+  const ScratchFolder scratch;
+  const LoggedHostRun run = logged_host_run(scratch, "double");
+  const auto& frames = run.frames;
+  ASSERT_EQ(frames.size(), 1u + 2u * 17u + 2u * 7000u + 2u);
+  EXPECT_EQ(frames[34].decoded.message.get_if<telemetry::ConfigAck>()->result, telemetry::ConfigResult::applied);
+  const sim::RunSummary unlogged = sim::run_scenario(load_named_scenario("pv", {"duration_s=7"}), {std::nullopt, true});
+  EXPECT_EQ(run.summary.p_lv_max_mmhg, unlogged.p_lv_max_mmhg);
+  EXPECT_EQ(run.summary.v_lv_tracking_rmse_ml, unlogged.v_lv_tracking_rmse_ml);
+  EXPECT_EQ(run.summary.v_lv_estimate_rmse_ml, unlogged.v_lv_estimate_rmse_ml);
+  EXPECT_EQ(run.summary.sv_ml, unlogged.sv_ml);
+}
+
+TEST(InProcessTarget, TheDoubleCoreTakesOnlyTheBlobOfItsOwnScenario) {
+  const sim::Scenario own = load_named_scenario("pv");
+  const sim::Scenario other = load_named_scenario("pv", {"heart_rate_bpm=72"});
+  ASSERT_NE(sim::configuration_blob(own), sim::configuration_blob(other));
+  EXPECT_NO_THROW(sim::LockstepDrive(own, sim::make_in_process_target(own), nullptr, short_timeouts()));
+  const std::string error = link_error_of(
+      [&] { sim::LockstepDrive drive(other, sim::make_in_process_target(own), nullptr, short_timeouts()); });
+  EXPECT_NE(error.find("the target refused the configuration (chunk at offset 720): rejected_invalid_blob"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("board_mismatch"), std::string::npos) << error;
+  EXPECT_NE(error.find("double core takes only the blob of its own scenario"), std::string::npos) << error;
+}
+
+TEST(InProcessTarget, TheFloatCoreTakesAnyBlobThatFitsAsOnTheBoard) {
+  const sim::Scenario own = load_named_scenario("pv", {"core_scalar=float"});
+  const sim::Scenario other = load_named_scenario("pv", {"heart_rate_bpm=72"});
+  sim::LockstepDrive drive(other, sim::make_in_process_target(own), nullptr, short_timeouts());
+  EXPECT_EQ(drive.target_report()->hello.board_id, telemetry::BoardId::host_simulation);
+  drive_periods(drive, 3);
+  EXPECT_EQ(drive.target_report()->mirror_mismatches, 0) << drive.target_report()->first_mismatch_detail;
 }
 
 }  // namespace

@@ -54,9 +54,9 @@ set_tests_properties(qemu_lockstep_pv_60s_bit_exact PROPERTIES FIXTURES_REQUIRED
 
 # POSITIVE CONTROL, not the host ≡ target check: a host run's float-core log
 # replayed through the same float core. It only shows that the replay check
-# above can pass on a log this build wrote (a host log is the stream a target
-# would have produced); it says nothing about the target. The host ≡ target
-# check is qemu_lockstep_pv_60s_bit_exact.
+# above can pass on a log this build wrote (a host log holds the frames of the
+# firmware's Application run on the host fakes); it says nothing about the
+# target's build. The host ≡ target check is qemu_lockstep_pv_60s_bit_exact.
 add_test(NAME positive_control_host_float_log_replays_through_the_same_core
   COMMAND ${run_test} ${work}/pv-host-float.log
           -- python3 ${check_replay} ${replay} ${work}/pv-host-float.log --board host-simulation --periods 60000)

@@ -115,6 +115,29 @@ TEST_F(Replay, PositiveControlFloatHostLogReplaysThroughTheSameCore) {
   EXPECT_EQ(report.frames, frames().size());
 }
 
+// A host log says lockstep, as the firmware's Application sends it; a host
+// log written before the host ran the application does not. Both replay: the
+// first ValveCommand says which the log is.
+TEST_F(Replay, HostLogsWithAndWithoutTheLockstepBitReplay) {
+  auto list = frames();
+  const std::size_t first = nth(list, hmcl::telemetry::MessageType::valve_command, 0);
+  EXPECT_NE(list[first].decoded.message.get_if<hmcl::telemetry::ValveCommand>()->status &
+                hmcl::telemetry::status_bits::kLockstep,
+            0u);
+  for (auto& frame : list) {
+    auto* command = frame.decoded.message.get_if<hmcl::telemetry::ValveCommand>();
+    if (!frame.decoded.ok() || !command) continue;
+    command->status = static_cast<std::uint16_t>(command->status & ~hmcl::telemetry::status_bits::kLockstep);
+    std::array<std::uint8_t, hmcl::telemetry::kMaxFrameSize> wire{};
+    const auto encoded = hmcl::telemetry::encode(*command, frame.decoded.message.sequence, wire);
+    frame.wire.assign(wire.begin(), wire.begin() + std::ptrdiff_t(encoded.size));
+  }
+  const auto report = replay_log(write_frames("without-lockstep-bit.log", list), {.check = true, .csv_path = std::nullopt});
+  EXPECT_TRUE(report.ok());
+  EXPECT_EQ(report.compared, std::uint64_t(kPeriods));
+  EXPECT_EQ(report.mismatches, 0u);
+}
+
 // Half a unit in the last digit of a number as printed ("12.674", "1.2e-05").
 double half_last_digit(const std::string& printed) {
   const auto e = printed.find_first_of("eE");

@@ -14,7 +14,9 @@
 // the summary need from inside the controller (estimate, V_ref, beat) comes
 // from a copy of the same core on the host, fed the same frames: the mirror.
 // Its valve frames are compared with the target's, bit for bit, every period;
-// the report says how many differed and the first.
+// the report says how many differed and the first. A caller that can see
+// inside the target (an application in the same process) describes the
+// controller itself instead, and there is no mirror.
 //
 // Everything that goes wrong is a LinkError naming the period: no Hello in
 // time, a frame that fails to decode (CRC, COBS, length...), a reply with
@@ -24,6 +26,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,8 +60,13 @@ struct LockstepReport {
 
 class LockstepDrive final : public Drive {
  public:
+  // Adds to a period's DriveStep (the target's valve frame) what the
+  // controller knew after the step: describe_core_step on its state.
+  using ControllerDescription = std::function<void(DriveStep&)>;
+
+  // Without `describe_controller`, the mirror describes the controller.
   LockstepDrive(const Scenario& scenario, std::unique_ptr<ByteLink> link, LinkLogWriter* log,
-                LockstepTimeouts timeouts = {});
+                LockstepTimeouts timeouts = {}, ControllerDescription describe_controller = {});
   DriveStep step(long period_index, const AdcSample& sample) override;
   // A scenario event's command: sent as a Command frame, its CommandAck
   // awaited; the mirror takes it too. Returns the target's answer.
@@ -82,6 +90,7 @@ class LockstepDrive final : public Drive {
   std::unique_ptr<ByteLink> link_;
   LinkLogWriter* log_;
   LockstepTimeouts timeouts_;
+  ControllerDescription describe_controller_;
   std::vector<std::uint8_t> blob_;
   std::uint16_t blob_crc_ = 0;
   control::ControlConfig<float> mirror_config_{};
@@ -95,13 +104,19 @@ class LockstepDrive final : public Drive {
   LockstepReport report_;
 };
 
-// --target host with --log: the host's own closed-loop drive (the core in
-// the scenario's scalar type), recorded as the stream a target would have
-// produced: Hello (board host_simulation), the configuration as ConfigChunks
-// with their ConfigAcks, then per period the SensorSample and the
-// ValveCommand the core computed (echoing the sample's sequence number), the
-// start Command and its CommandAck after the first period.
+// --target host with --log: the firmware's Application (firmware/application.hpp)
+// in lockstep on the host fakes, in this process, with the core in the
+// scenario's scalar type, driven as QEMU is: the log holds the frames the
+// application sends (its Hello says board host_simulation; every
+// ValveCommand has the lockstep bit; step_cycles 0). The double core takes
+// only the blob of its own configuration (configuration_blob()) and keeps
+// its double numbers. The CSV and the summary are those of the run without
+// --log.
 std::unique_ptr<Drive> make_logged_host_drive(const Scenario& scenario, LinkLogWriter& log);
+
+// That drive's far end alone: the Application with the scenario's core, as
+// a ByteLink that answers at once (for tests of what it takes and refuses).
+std::unique_ptr<ByteLink> make_in_process_target(const Scenario& scenario);
 
 // The scenario's configuration as a blob (what both drives upload or log).
 // Throws ConfigError if the configuration does not make a valid blob.
