@@ -404,7 +404,7 @@ class Application {
   void apply(const typename Ctl::Config& decoded, std::uint16_t crc) {
     const auto status_bits = config_.config_status_bits & ~telemetry::status_bits::kConfigFallback;
     use_configuration(decoded, crc, static_cast<std::uint16_t>(status_bits));
-    Ctl::reset(state_, controller_config_);
+    Ctl::reconfigure(state_, controller_config_);  // faults stay latched until clear_faults
     ++counters_.configs_applied;
   }
 

@@ -58,14 +58,17 @@ concept FillsTelemetry = Controller<C> && requires(const typename C::State& stat
 // (ConfigChunk frames) while stopped. decode_config() checks the blob and
 // that it fits the board; it is given the configuration in effect, for a
 // controller whose configuration no blob holds (the host's double core takes
-// only the blob of its own, docs/formats.md, "Logs"). sensor_calibration() is
-// the counts -> Pa line the configuration holds, for the gauge pressures in
-// Telemetry.
+// only the blob of its own, docs/formats.md, "Logs"). reconfigure() starts
+// the state over with a new configuration but keeps latched faults latched
+// (only clear_faults clears them). sensor_calibration() is the counts -> Pa
+// line the configuration holds, for the gauge pressures in Telemetry.
 template <typename C>
 concept AcceptsConfigBlob =
     Controller<C> && requires(std::span<const std::uint8_t> blob, const config::BoardConstraints& board,
-                              typename C::Config& decoded, const typename C::Config& active) {
+                              typename C::Config& decoded, const typename C::Config& active,
+                              typename C::State& state) {
       { C::decode_config(blob, board, active, decoded) } -> std::same_as<config::DecodeResult>;
+      C::reconfigure(state, active);
       { C::sensor_calibration(active) } -> std::convertible_to<io::SensorCalibration<float>>;
     };
 

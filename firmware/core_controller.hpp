@@ -23,6 +23,7 @@ struct CoreController {
   using Config = control::ControlConfig<T>;
 
   static void reset(State& state, const Config& config) { control::reset(state, config); }
+  static void reconfigure(State& state, const Config& config) { control::reconfigure(state, config); }
   static auto step(State& state, const Config& config, const io::SensorSample& sample) {
     return control::step(state, config, sample);
   }

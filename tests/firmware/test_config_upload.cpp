@@ -376,5 +376,45 @@ TEST(ConfigUpload, ControllerWithoutBlobConfigurationSaysNotSupported) {
   EXPECT_EQ(rig.app.counters().unexpected_messages, 0u);
 }
 
+// docs/control.md §7: a latched fault stays latched until clear_faults; an
+// upload starts the controller over with the new configuration, but does not
+// clear the fault (it once did: the reset took the latch with it).
+TEST(ConfigUpload, LatchedFaultStaysLatchedThroughAnUpload) {
+  CoreRig rig;
+  rig.period();
+  rig.send_command(CommandCode::start);
+  rig.period();
+  ASSERT_TRUE(rig.app.running());
+  for (int k = 0; k < 30; ++k) {  // no new scan: every channel missing, beyond max_missing_steps (20)
+    rig.tick.fire();
+    ASSERT_TRUE(rig.app.poll());
+  }
+  const std::uint16_t latched = rig.app.controller_state().supervisor.latched;
+  ASSERT_NE(latched, 0u) << "sensor_missing latched";
+  rig.send_command(CommandCode::stop);
+  rig.period();
+  (void)rig.take_sent();
+
+  const auto acks = rig.upload(encode_blob(pv_config({"heart_rate_bpm=80"})));
+  ASSERT_FALSE(acks.empty());
+  EXPECT_EQ(acks.back().result, ConfigResult::applied) << "a stopped board takes the upload";
+  EXPECT_EQ(rig.app.controller_config().reference.heart_rate_bpm, 80.0f);
+  EXPECT_EQ(rig.app.controller_state().supervisor.latched, latched) << "the fault is still latched";
+  rig.period();
+  const auto frames = messages_of<telemetry::ValveCommand>(rig.take_sent());
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].fault_code, latched) << "and reported";
+  EXPECT_NE(frames[0].status & status::kFaultLatched, 0);
+
+  rig.send_command(CommandCode::start);
+  rig.period();
+  EXPECT_FALSE(rig.app.running()) << "start is refused while faulted";
+  rig.send_command(CommandCode::clear_faults);
+  rig.period();
+  rig.send_command(CommandCode::start);
+  rig.period();
+  EXPECT_TRUE(rig.app.running()) << "after clear_faults, with the condition gone, the new configuration runs";
+}
+
 }  // namespace
 }  // namespace hmcl::firmware::testing

@@ -96,6 +96,16 @@ void reset(ControlState<T>& s, const ControlConfig<T>& c) {
   s.applied = safety::safe_state_conductances(c.max_conductances());
 }
 
+// A new configuration while stopped: the state starts over as after reset,
+// except the faults latched under the old one, which stay latched until
+// clear_faults (docs/control.md §7): an upload is not a way to clear them.
+template <typename T>
+void reconfigure(ControlState<T>& s, const ControlConfig<T>& c) {
+  const std::uint16_t latched = s.supervisor.latched;
+  reset(s, c);
+  s.supervisor.latched = latched;
+}
+
 namespace detail {
 
 // `bench` is the configured bench with the estimated path resistances.
