@@ -280,17 +280,6 @@ Scenario scenario_from_document(const json& document) {
 
   sn.model_error_mmhg = r.number("ekf.model_error_mmhg", 0.0, 100.0);
 
-  // The overpressure check reads the sensors; a limit at or above the top of
-  // their range could never trip (the channel would sit at its rail first).
-  for (const auto field : {F::safety_max_tank_gauge_pa, F::safety_max_balance_gauge_pa}) {
-    const char* key = config::spec(field).key;
-    const double limit = r.field(field);
-    if (!(limit < sn.range_max_mmhg)) {
-      throw ConfigError(key, std::string("key '") + key + "' = " + format_number(limit) +
-                                 " mmHg must be below sensors.range_max_mmhg = " +
-                                 format_number(sn.range_max_mmhg) + ", or the sensors cannot see it");
-    }
-  }
   if (!(r.field(F::safety_min_lv_volume_m3) < s.v_ref_min_ml && s.v_ref_max_ml < r.field(F::safety_max_lv_volume_m3))) {
     throw ConfigError("safety.min_lv_volume_ml", "V_ref range [v_ref_min_ml, v_ref_max_ml] must lie inside "
                                                  "[safety.min_lv_volume_ml, safety.max_lv_volume_ml]");

@@ -103,7 +103,7 @@ TEST(ConfigBlob, RoundTripKeepsAwkwardButValidFloatsBitForBit) {
   config::Config c = pv_config();
   c.sensors.channels[0].offset_pa = -0.0f;
   c.sensors.channels[1].offset_pa = std::numeric_limits<float>::denorm_min();
-  c.sensors.channels[2].offset_pa = -std::numeric_limits<float>::max();
+  c.sensors.channels[2].offset_pa = std::numeric_limits<float>::max();  // (-max would put the tank limit beyond the range)
   c.cushion_conductances(4) = std::numeric_limits<float>::denorm_min();
   c.fbl.a_volume = std::nextafter(1.0f, 0.0f);
   c.paper.a_e_p1 = std::nextafter(-1.0f, 0.0f);
@@ -246,6 +246,11 @@ const std::vector<BadField>& bad_fields() {
        {BlobError::out_of_range, Field::paper_sign, 0}},
       {"no tank limit", [](auto& c) { c.safety.max_tank_gauge_pa = 0.0f; },
        {BlobError::out_of_range, Field::safety_max_tank_gauge_pa, 0}},
+      {"tank limit at the sensors' full scale, where it could never trip",
+       [](auto& c) { c.safety.max_tank_gauge_pa = c.sensors.gauge_pa(2, c.sensors.full_scale_counts); },
+       {BlobError::out_of_range, Field::safety_max_tank_gauge_pa, 0}},
+      {"balance limit at P1's full scale", [](auto& c) { c.safety.max_balance_gauge_pa = c.sensors.gauge_pa(0, c.sensors.full_scale_counts); },
+       {BlobError::out_of_range, Field::safety_max_balance_gauge_pa, 0}},
       {"no sensor enabled", [](auto& c) { c.sensors.enabled_mask = 0; },
        {BlobError::out_of_range, Field::sensors_enabled_mask, 0}},
       {"a missing-sensor limit of zero", [](auto& c) { c.safety.max_missing_steps = 0; },

@@ -398,6 +398,8 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
       // The board's validator, applied to every closed-loop scenario (config/validate.hpp).
       {"every sensor disabled", "--scenario pv --set 'sensors.enabled=[false,false,false,false,false,false,false]'",
        "would be refused by the board: sensors.enabled_mask: out_of_range (derived: "},
+      {"a tank limit the sensors cannot see", "--scenario pv --set safety.max_tank_mmhg=300",
+       "would be refused by the board: safety.max_tank_gauge_pa: out_of_range (key 'safety.max_tank_mmhg'"},
       {"a missing-sensor limit of zero", "--scenario pv --set safety.max_missing_steps=0",
        "key 'safety.max_missing_steps' = 0 is out of range [1, 65534]"},
       {"P1 target above the balance-tank limit", "--scenario pv --set p1_ref_mmhg=285",

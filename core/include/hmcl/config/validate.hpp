@@ -133,6 +133,20 @@ constexpr void check_valve_characteristic(const io::ValveCharacteristic<float>& 
   }
   const auto& r = c.reference;
   const auto& s = c.safety;
+  // The overpressure check reads the sensors: a limit at or above the top of
+  // a channel's range could never trip (the channel would sit at its rail,
+  // which reads as missing, first).
+  const auto top_pa = [&](int channel) {
+    const auto& ch = c.sensors.channels[static_cast<std::size_t>(channel)];
+    return ch.offset_pa + ch.gain_pa_per_count * static_cast<float>(c.sensors.full_scale_counts);
+  };
+  bool tank_limit_visible = true;
+  for (int channel = layout::kLvGasPressure; channel < layout::kPressureChannelCount; ++channel) {
+    tank_limit_visible = tank_limit_visible && s.max_tank_gauge_pa < top_pa(channel);
+  }
+  check.require(tank_limit_visible, BE::out_of_range, Field::safety_max_tank_gauge_pa);
+  check.require(s.max_balance_gauge_pa < top_pa(layout::kBalancePressure), BE::out_of_range,
+                Field::safety_max_balance_gauge_pa);
   check.require(r.v_max_m3 < s.max_lv_volume_m3 && r.v_max_m3 < b.lv.total_volume_m3, BE::out_of_range,
                 Field::reference_v_max_m3);
   check.require(r.v_min_m3 > s.min_lv_volume_m3 && r.v_min_m3 < r.v_max_m3, BE::out_of_range,
