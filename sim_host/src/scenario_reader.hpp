@@ -22,15 +22,13 @@ namespace hmcl::sim {
 // is checked here too: the schema cannot say what an empty array holds.
 class ScenarioReader {
   using json = nlohmann::json;
-  static const char* kind_name(const json& v) { return scenario_json::kind_name(v); }
-  static std::vector<std::string> split_path(const std::string& p) { return scenario_json::split_path(p); }
 
  public:
   explicit ScenarioReader(const scenario_json::json& root) : root_(root) {}
 
   const json& at(const std::string& path) const {
     const json* v = &root_;
-    for (const auto& part : split_path(path)) {
+    for (const auto& part : scenario_json::split_path(path)) {
       if (!v->is_object() || !v->contains(part)) throw ConfigError(path, "missing key '" + path + "'");
       v = &v->at(part);
     }
@@ -68,20 +66,10 @@ class ScenarioReader {
     const config::FieldSpec& spec = config::spec(f);
     const std::string path = spec.key;
     const double v = number_at(at(path), path);
-    bool inside = true;
-    switch (spec.bounds) {
-      case config::Bounds::kClosed: inside = v >= spec.lo && v <= spec.hi; break;
-      case config::Bounds::kOpenLow: inside = v > spec.lo && v <= spec.hi; break;
-      case config::Bounds::kOpenHigh: inside = v >= spec.lo && v < spec.hi; break;
-      case config::Bounds::kOpen: inside = v > spec.lo && v < spec.hi; break;
-      case config::Bounds::kUnchecked: break;
-    }
-    if (!inside) {
-      const bool open_low = spec.bounds == config::Bounds::kOpenLow || spec.bounds == config::Bounds::kOpen;
-      const bool open_high = spec.bounds == config::Bounds::kOpenHigh || spec.bounds == config::Bounds::kOpen;
+    if (!config::within(v, spec.lo, spec.hi, spec.bounds)) {
       throw ConfigError(path, "key '" + path + "' = " + format_number(v) + " is out of range " +
-                                  (open_low ? "(" : "[") + format_number(spec.lo) + ", " + format_number(spec.hi) +
-                                  (open_high ? ")" : "]"));
+                                  (config::excludes_low(spec.bounds) ? "(" : "[") + format_number(spec.lo) + ", " +
+                                  format_number(spec.hi) + (config::excludes_high(spec.bounds) ? ")" : "]"));
     }
     return v;
   }
@@ -114,7 +102,7 @@ class ScenarioReader {
 
   std::string string(const std::string& path) const {
     const json& v = at(path);
-    if (!v.is_string()) throw ConfigError(path, "key '" + path + "' must be a string, got " + kind_name(v));
+    if (!v.is_string()) throw ConfigError(path, "key '" + path + "' must be a string, got " + scenario_json::kind_name(v));
     return v.get<std::string>();
   }
 
@@ -159,18 +147,18 @@ class ScenarioReader {
 
   const json& array(const std::string& path) const {
     const json& v = at(path);
-    if (!v.is_array()) throw ConfigError(path, "key '" + path + "' must be an array, got " + kind_name(v));
+    if (!v.is_array()) throw ConfigError(path, "key '" + path + "' must be an array, got " + scenario_json::kind_name(v));
     return v;
   }
 
  private:
   static double number_at(const json& v, const std::string& path) {
-    if (!v.is_number()) throw ConfigError(path, "key '" + path + "' must be a number, got " + kind_name(v));
+    if (!v.is_number()) throw ConfigError(path, "key '" + path + "' must be a number, got " + scenario_json::kind_name(v));
     return v.get<double>();
   }
 
   static bool boolean_at(const json& v, const std::string& path) {
-    if (!v.is_boolean()) throw ConfigError(path, "key '" + path + "' must be true or false, got " + kind_name(v));
+    if (!v.is_boolean()) throw ConfigError(path, "key '" + path + "' must be true or false, got " + scenario_json::kind_name(v));
     return v.get<bool>();
   }
 

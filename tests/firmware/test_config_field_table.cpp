@@ -88,8 +88,7 @@ TEST(ConfigFieldTable, BoardRefusesEachFieldJustOutsideItsRange) {
     for (const bool low : {true, false}) {
       const float bound = low ? range.lo : range.hi;
       if (!std::isfinite(bound)) continue;
-      const bool open = low ? (range.bounds == config::Bounds::kOpenLow || range.bounds == config::Bounds::kOpen)
-                            : (range.bounds == config::Bounds::kOpenHigh || range.bounds == config::Bounds::kOpen);
+      const bool open = low ? config::excludes_low(range.bounds) : config::excludes_high(range.bounds);
       const float toward = low ? -std::numeric_limits<float>::infinity() : std::numeric_limits<float>::infinity();
       const float outside = open ? bound : std::nextafter(bound, toward);
       config::Config bad = good;

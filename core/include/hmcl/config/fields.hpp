@@ -94,6 +94,20 @@ inline constexpr std::uint16_t kOldestFormatVersion = 2;
   return 1.0;
 }
 
+[[nodiscard]] constexpr bool excludes_low(Bounds b) noexcept { return b == Bounds::kOpenLow || b == Bounds::kOpen; }
+[[nodiscard]] constexpr bool excludes_high(Bounds b) noexcept { return b == Bounds::kOpenHigh || b == Bounds::kOpen; }
+
+// Whether v lies in the range [lo, hi] with the ends `bounds` excludes taken
+// out; one rule for the board (floats, SI) and the scenario reader (doubles,
+// key units). NaN lies in no range, except an unchecked one.
+template <class T>
+[[nodiscard]] constexpr bool within(T v, T lo, T hi, Bounds bounds) noexcept {
+  if (bounds == Bounds::kUnchecked) return true;
+  const bool above_low = excludes_low(bounds) ? v > lo : v >= lo;
+  const bool below_high = excludes_high(bounds) ? v < hi : v <= hi;
+  return above_low && below_high;
+}
+
 // A field's range in the member's SI unit, as the board checks it.
 struct SiRange {
   float lo, hi;
@@ -101,15 +115,7 @@ struct SiRange {
 
   template <class V>
   [[nodiscard]] constexpr bool contains(V value) const noexcept {
-    const float v = static_cast<float>(value);
-    switch (bounds) {
-      case Bounds::kClosed: return v >= lo && v <= hi;
-      case Bounds::kOpenLow: return v > lo && v <= hi;
-      case Bounds::kOpenHigh: return v >= lo && v < hi;
-      case Bounds::kOpen: return v > lo && v < hi;
-      case Bounds::kUnchecked: return true;
-    }
-    return false;
+    return within(static_cast<float>(value), lo, hi, bounds);
   }
 };
 
