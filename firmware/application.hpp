@@ -180,6 +180,7 @@ class Application {
     if (!fresh) ++counters_.stale_samples;
     const StepOutcome outcome = step(sample);
     send_period_frames(sample, outcome, hw_.cycles.now() - step_start, nullptr);
+    after_period();
 
     handle_received_bytes();
 
@@ -269,6 +270,7 @@ class Application {
     ++counters_.samples_received;
     const StepOutcome outcome = step(sample);
     send_period_frames(sample, outcome, hw_.cycles.now() - step_start, &sequence);
+    after_period();
     ++counters_.iterations;
     hw_.watchdog.feed();
   }
@@ -292,7 +294,31 @@ class Application {
       hw_.valves.enter_safe_state();
     }
     last_fault_code_ = outputs.fault_code;
+    if constexpr (Calibrates<Ctl>) {
+      calibration_changed_ = calibrating_ != Ctl::calibration_active(state_);
+    }
     return outcome;
+  }
+
+  // After the period's frames, outside the timed step: a calibration that
+  // ended at this step sends its report, and a success is the configuration
+  // from now on, with the CRC its blob has (as after an upload). Cold: once
+  // per calibration; the CRC alone is ≈ 30 000 instructions.
+  void after_period() {
+    if constexpr (Calibrates<Ctl>) {
+      if (calibration_changed_) calibration_changed();
+    }
+  }
+  [[gnu::noinline, gnu::cold]] void calibration_changed() {
+    if constexpr (Calibrates<Ctl>) {
+      calibration_changed_ = false;
+      calibrating_ = Ctl::calibration_active(state_);
+      if (calibrating_) return;
+      frames_.queue_calibration_report(Ctl::calibration_report(state_));
+      if (Ctl::take_calibration(state_, controller_config_)) {
+        use_configuration(controller_config_, upload_.crc_of(controller_config_), config_.config_status_bits);
+      }
+    }
   }
 
   [[gnu::always_inline]] StepOutcome locked_step() {
@@ -307,9 +333,11 @@ class Application {
   std::uint16_t status_word(std::uint16_t controller_status, bool drive) const {
     std::uint16_t status = static_cast<std::uint16_t>(controller_status | sticky_status_ | config_.config_status_bits);
     if (config_.lockstep) status |= telemetry::status_bits::kLockstep;
+    // A calibration drives the valves too, but is not a run.
+    const bool calibrating = (controller_status & telemetry::status_bits::kCalibrating) != 0;
     status = static_cast<std::uint16_t>(status & ~telemetry::status_bits::kRunning);
-    if (drive) status |= telemetry::status_bits::kRunning;
-    else status |= telemetry::status_bits::kSafeState;
+    if (drive && !calibrating) status |= telemetry::status_bits::kRunning;
+    if (!drive) status |= telemetry::status_bits::kSafeState;
     return status;
   }
 
@@ -416,6 +444,8 @@ class Application {
   std::uint16_t lockout_fault_code_ = telemetry::kFaultCodeNone;
   std::uint16_t last_fault_code_ = telemetry::kFaultCodeNone;
   std::uint16_t sticky_status_ = 0;
+  bool calibrating_ = false;          // the controller's calibration was active after the last step
+  bool calibration_changed_ = false;  // … and this step changed that (after_period handles it)
 
   TickPacing<Tick> pacing_{};
   OutgoingFrames frames_{};

@@ -71,6 +71,14 @@ class ConfigUpload {
     return answer(ConfigResult::applied);
   }
 
+  // The CRC of a configuration the controller changed itself (a
+  // calibration), as its blob would have: encoded in the staging buffer,
+  // so an upload in progress starts over (none is taken meanwhile).
+  std::uint16_t crc_of(const typename Ctl::Config& changed) {
+    next_offset_ = 0;
+    return Ctl::config_crc(changed, std::span<std::uint8_t>{bytes_});
+  }
+
  private:
   std::array<std::uint8_t, config::kBlobSize> bytes_{};
   std::size_t next_offset_ = 0;

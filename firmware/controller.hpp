@@ -72,4 +72,19 @@ concept AcceptsConfigBlob =
       { C::sensor_calibration(active) } -> std::convertible_to<io::SensorCalibration<float>>;
     };
 
+// Optional: a controller that calibrates its transducers on a command
+// (docs/control.md §9). After every step take_calibration() folds a
+// calibration that has just succeeded into the configuration (true: the
+// configuration changed, as by an upload); calibration_active() says whether
+// one is on, calibration_report() what the last one found, for the
+// CalibrationReport frame, and config_crc() the changed configuration's CRC.
+template <typename C>
+concept Calibrates = AcceptsConfigBlob<C> && requires(typename C::State& state, const typename C::State& const_state,
+                                                      typename C::Config& config) {
+  { C::take_calibration(state, config) } -> std::same_as<bool>;
+  { C::calibration_active(const_state) } -> std::same_as<bool>;
+  { C::calibration_report(const_state) } -> std::same_as<telemetry::CalibrationReport>;
+  { C::config_crc(config, std::span<std::uint8_t>{}) } -> std::same_as<std::uint16_t>;
+};
+
 }  // namespace hmcl::firmware

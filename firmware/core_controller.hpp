@@ -9,8 +9,10 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <type_traits>
 
 #include "firmware/controller.hpp"
+#include "hmcl/calibration/calibration_frame.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/control/control_step.hpp"
 #include "hmcl/units.hpp"
@@ -31,7 +33,28 @@ struct CoreController {
                                              float value) {
     return control::apply_command(state, config, code, value);
   }
-  static bool running(const State& state) { return state.running; }
+  // A calibration has the valves as a run does (and uploads wait for both).
+  static bool running(const State& state) { return state.running || state.calibration.active(); }
+  static bool take_calibration(State& state, Config& config) { return control::take_calibration(state, config); }
+  static bool calibration_active(const State& state) { return state.calibration.active(); }
+  static telemetry::CalibrationReport calibration_report(const State& state) {
+    return calibration::report_frame(state.calibration.report());
+  }
+  // The CRC a configuration's blob has (the blob holds floats: a double
+  // configuration is taken field by field), encoded in `scratch`.
+  static std::uint16_t config_crc(const Config& config, std::span<std::uint8_t> scratch) {
+    if constexpr (std::same_as<T, float>) {
+      return config::encode(config, scratch).crc;
+    } else {
+      control::ControlConfig<float> as_float{};
+      config::visit_fields(
+          [](config::Field, std::uint8_t, auto& to, const auto& from) {
+            to = static_cast<std::remove_cvref_t<decltype(to)>>(from);
+          },
+          as_float, config);
+      return config::encode(as_float, scratch).crc;
+    }
+  }
 
   // What the last step knew, for the decimated Telemetry frame. V_ref is
   // NaN while the controller is not running (there is no reference then).
@@ -67,6 +90,7 @@ struct CoreController {
 };
 
 static_assert(AcceptsConfigBlob<CoreController<float>>);
+static_assert(Calibrates<CoreController<float>>);
 static_assert(!AcceptsConfigBlob<CoreController<double>>);
 static_assert(FillsTelemetry<CoreController<float>>);
 

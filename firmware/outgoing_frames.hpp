@@ -66,8 +66,14 @@ class OutgoingFrames {
     return replaces_unsent;
   }
 
+  // One CalibrationReport at a time: a calibration takes seconds.
+  void queue_calibration_report(const telemetry::CalibrationReport& report) {
+    calibration_report_ = report;
+    calibration_report_pending_ = true;
+  }
+
   bool reliable_frames_pending() const {
-    return hello_pending_ || fault_pending_ || ack_count_ > 0 || config_ack_pending_;
+    return hello_pending_ || fault_pending_ || ack_count_ > 0 || config_ack_pending_ || calibration_report_pending_;
   }
   bool fault_record_pending() const { return fault_pending_; }
 
@@ -86,6 +92,7 @@ class OutgoingFrames {
     std::size_t acks_carried = 0;
     while (acks_carried < ack_count_ && out.append(acks_[acks_carried])) ++acks_carried;
     const bool carries_config_ack = config_ack_pending_ && out.append(config_ack_);
+    const bool carries_calibration = calibration_report_pending_ && out.append(calibration_report_);
 
     std::uint32_t droppable = 0;
     if (period.valve_command != nullptr) {
@@ -105,6 +112,7 @@ class OutgoingFrames {
     if (carries_hello) hello_pending_ = false;
     if (carries_fault) fault_pending_ = false;
     if (carries_config_ack) config_ack_pending_ = false;
+    if (carries_calibration) calibration_report_pending_ = false;
     std::copy(acks_.begin() + static_cast<std::ptrdiff_t>(acks_carried),
               acks_.begin() + static_cast<std::ptrdiff_t>(ack_count_), acks_.begin());
     ack_count_ -= acks_carried;
@@ -142,6 +150,8 @@ class OutgoingFrames {
   std::size_t ack_count_ = 0;
   bool config_ack_pending_ = false;
   telemetry::ConfigAck config_ack_{};
+  bool calibration_report_pending_ = false;
+  telemetry::CalibrationReport calibration_report_{};
 };
 
 }  // namespace hmcl::firmware

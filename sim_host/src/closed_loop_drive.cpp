@@ -15,6 +15,7 @@ class ClosedLoopDrive final : public Drive {
     in.counts = sample.counts;
     in.valid_mask = sample.valid_mask;
     const auto out = control::step(state_, config_, in);
+    control::take_calibration(state_, config_);
     if (k == 0) {
       // The EKF initialised on this first sample; the run starts now.
       control::apply_command(state_, config_, telemetry::CommandCode::start, 0.0f);
@@ -31,6 +32,11 @@ class ClosedLoopDrive final : public Drive {
 
   telemetry::CommandResult command(telemetry::CommandCode code, float value) override {
     return control::apply_command(state_, config_, code, value).result;
+  }
+
+  std::optional<calibration::CalibrationReport<double>> calibration_report() const override {
+    if (state_.calibration.report().phase == calibration::Phase::idle) return std::nullopt;
+    return report_in_double(state_.calibration.report());
   }
 
  private:

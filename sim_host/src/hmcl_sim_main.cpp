@@ -56,6 +56,7 @@ constexpr int kExitUsage = 2;
 constexpr int kExitRun = 3;
 constexpr int kExitPlot = 4;
 constexpr int kExitFaulted = 5;  // the supervisor latched a fault: the bench went to its safe state
+constexpr int kExitCalibration = 6;  // the transducer calibration before the run failed: no run
 
 struct Options {
   hmcl::sim::ScenarioRequest request;
@@ -267,6 +268,22 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
     std::printf("  R estimated (mean) / bench: R_AO %.1f / %.1f   R_sys %.0f / %.0f   R_mitral %.1f / %.1f dyn·s/cm⁵\n",
                 r.r_ao_estimate_mean_dyn_s_cm5, r.r_ao_dyn_s_cm5, r.r_sys_estimate_mean_dyn_s_cm5, r.r_sys_dyn_s_cm5,
                 r.r_mitral_estimate_mean_dyn_s_cm5, r.r_mitral_dyn_s_cm5);
+  }
+  if (r.calibration) {
+    std::string offsets, spans;
+    char cell[48];
+    for (int ch = 0; ch < hmcl::layout::kPressureChannelCount; ++ch) {
+      std::snprintf(cell, sizeof cell, "%s%s %+.2f", ch ? ", " : "", hmcl::sim::kPressureChannelNames[ch],
+                    hmcl::units::pa_to_mmhg(r.calibration->offset_pa[ch]));
+      offsets += cell;
+      std::snprintf(cell, sizeof cell, "%s%s %+.2f", ch ? ", " : "", hmcl::sim::kPressureChannelNames[ch],
+                    100.0 * r.calibration->span_error[ch]);
+      spans += cell;
+    }
+    std::printf("  calibration (%.1f s, hold %.1f mmHg): offsets mmHg %s\n"
+                "                spans %% %s\n",
+                r.calibration->periods * s.control_period_s, hmcl::units::pa_to_mmhg(r.calibration->hold_gauge_pa),
+                offsets.c_str(), spans.c_str());
   }
   if (r.model_disagreement_steps > 0) {
     std::printf("  model disagreement in %ld step%s: the estimator relearned the bench's resistances\n",
@@ -516,6 +533,10 @@ int main(int argc, char** argv) {
     if (log) log->commit();
     // Last, so that a summary is there only when everything else is whole.
     if (o.summary) hmcl::sim::write_file_atomically(*o.summary, summary_text);
+  } catch (const hmcl::sim::CalibrationFailed& e) {
+    std::cerr << "hmcl-sim: " << (failing_run.empty() ? "" : failing_run + ": ") << e.what()
+              << "\nhmcl-sim: no run was made; the controller keeps its configuration\n";
+    return kExitCalibration;
   } catch (const std::exception& e) {  // RunError, LinkError, and any other failure of the run
     std::cerr << "hmcl-sim: run failed" << (failing_run.empty() ? "" : " in " + failing_run) << ": " << e.what()
               << "\n";

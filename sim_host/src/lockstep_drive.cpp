@@ -8,6 +8,7 @@
 
 #include "firmware/application.hpp"
 #include "firmware/core_controller.hpp"
+#include "hmcl/calibration/calibration_frame.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/hal/host/fake_control_tick.hpp"
 #include "hmcl/hal/host/fake_cycle_counter.hpp"
@@ -153,6 +154,7 @@ telemetry::Message LockstepDrive::receive(milliseconds timeout, const std::strin
           ++report_.telemetry_frames;
           continue;
         }
+
         return message;
       }
     }
@@ -283,6 +285,33 @@ void LockstepDrive::compare_with_mirror(long k, const telemetry::ValveCommand& t
   ++report_.mirror_mismatches;
 }
 
+void LockstepDrive::compare_calibration_with_mirror(long k) {
+  std::string difference;
+  if (!expected_calibration_) {
+    difference = " the target ended a calibration the host core had not;";
+  } else {
+    if (wire_bytes(*target_calibration_, 0) != wire_bytes(*expected_calibration_, 0)) {
+      difference = " CalibrationReport: " + calibration_failure_text(calibration::report_from_frame(*target_calibration_)) +
+                   " vs " + calibration_failure_text(calibration::report_from_frame(*expected_calibration_)) +
+                   " (or their offsets and spans differ);";
+    }
+  }
+  if (difference.empty()) return;
+  if (report_.first_mismatch < 0) {
+    report_.first_mismatch = k;
+    report_.first_mismatch_detail = "target vs host core:" + difference;
+  }
+  ++report_.mirror_mismatches;
+}
+
+std::optional<calibration::CalibrationReport<double>> LockstepDrive::calibration_report() const {
+  if (!target_calibration_) return std::nullopt;
+  // With a mirror, its report: the target's frame was compared with it (a
+  // difference is a mismatch), and it has what the frame leaves out.
+  if (!describe_controller_) return report_in_double(mirror_state_.calibration.report());
+  return calibration::report_from_frame(*target_calibration_);
+}
+
 DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
   std::uint32_t sample_sequence = 0;
   send(sensor_frame(sample), &sample_sequence);
@@ -303,10 +332,24 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
     io::SensorSample in;
     in.counts = sample.counts;
     in.valid_mask = sample.valid_mask;
+    const bool mirror_was_calibrating = mirror_state_.calibration.active();
     const auto mirror = control::step(mirror_state_, mirror_config_, in);
     compare_with_mirror(k, frame, mirror);
+    if (mirror_was_calibrating && !mirror_state_.calibration.active()) {
+      expected_calibration_ = calibration::report_frame(mirror_state_.calibration.report());
+      control::take_calibration(mirror_state_, mirror_config_);
+    }
     describe_core_step(d, mirror_state_, mirror_config_);
   }
+  // A calibration that ended in this period: its report follows the
+  // ValveCommand (the target sends it after the period's frames).
+  const bool calibrating = (frame.status & sb::kCalibrating) != 0;
+  if (target_was_calibrating_ && !calibrating) {
+    target_calibration_ = receive_reply<telemetry::CalibrationReport>("the CalibrationReport of period " +
+                                                                     std::to_string(k));
+    if (!describe_controller_) compare_calibration_with_mirror(k);
+  }
+  target_was_calibrating_ = calibrating;
   if (k == 0) start_run(k);  // the EKF has started on this first sample; now the run can
   return d;
 }

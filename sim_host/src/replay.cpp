@@ -11,9 +11,11 @@
 #include <sstream>
 #include <vector>
 
+#include "hmcl/calibration/calibration_frame.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/control/control_step.hpp"
 #include "hmcl/sim/output_file.hpp"
+#include "hmcl/sim/run_summary.hpp"
 #include "hmcl/telemetry/frames.hpp"
 #include "hmcl/units.hpp"
 
@@ -59,7 +61,7 @@ nlohmann::json ReplayReport::to_json() const {
           {"compared", compared},
           {"mismatches", mismatches},
           {"first_mismatch", first_mismatch},
-          {"fault_records", fault_records},
+          {"fault_records", fault_records}, {"calibration_reports", calibration_reports},
           {"step_cycles_median", step_cycles_median},
           {"step_cycles_max", step_cycles_max},
           {"wall_time_s", wall_time_s},
@@ -97,8 +99,11 @@ class Replayer {
       valve_command(*got, message.sequence, where);
     } else if (message.get_if<telemetry::FaultRecord>()) {
       ++report_.fault_records;
+    } else if (const auto* calibration = message.get_if<telemetry::CalibrationReport>()) {
+      calibration_report(*calibration, where);
     }
   }
+
 
   // A frame that did not decode, or a reply missing or out of place. Until
   // the log has proved replayable (its first SensorSample reached) it is
@@ -182,6 +187,31 @@ class Replayer {
     }
   };
 
+  // The target's report of a calibration that ended: the replayed core's
+  // calibration must have ended the same, bit for bit.
+  void calibration_report(const telemetry::CalibrationReport& got, const FrameAt& where) {
+    ++report_.calibration_reports;
+    const telemetry::CalibrationReport want = calibration::report_frame(state_.calibration.report());
+    if (state_.calibration.report().phase != calibration::Phase::idle && wire(got) == wire(want)) return;
+    ++report_.mismatches;
+    if (report_.first_mismatch.empty()) {
+      report_.first_mismatch = where + ": the CalibrationReport (" +
+                               calibration_failure_text(calibration::report_from_frame(got)) +
+                               ") differs from the core's replay (" +
+                               (state_.calibration.report().phase == calibration::Phase::idle
+                                    ? std::string("no calibration")
+                                    : calibration_failure_text(calibration::report_from_frame(want))) +
+                               "), or their offsets and spans differ";
+    }
+    if (options_.check) fail(report_.first_mismatch, ReplayError::Kind::difference);
+  }
+
+  static std::vector<std::uint8_t> wire(const telemetry::CalibrationReport& r) {
+    std::array<std::uint8_t, telemetry::kMaxFrameSize> bytes{};
+    const auto encoded = telemetry::encode(r, 0, bytes);
+    return {bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(encoded.size)};
+  }
+
   void config_chunk(const telemetry::ConfigChunk& chunk, const FrameAt& where) {
     // The firmware refuses such a chunk (rejected_bad_length) and stores nothing; so does the replay. Its
     // `length` is a byte off the wire: trusted, it would copy past the end of `data`.
@@ -229,6 +259,7 @@ class Replayer {
     in.counts = sample.counts;
     in.valid_mask = sample.channel_valid_mask;
     pending_ = Pending{sequence, offset, control::step(state_, configuration_, in)};
+    control::take_calibration(state_, configuration_);  // as the target does after the period
     if (options_.csv_path) start_row(sequence);
     ++report_.periods;
     recent_bad_frame_.clear();

@@ -169,7 +169,8 @@ class ActuatorModel {
   explicit ActuatorModel(const Scenario& s)
       : characteristic_(valve_characteristic<double>(s.valves)),
         drives_(valve_drives<double>(s)),
-        map_error_(1.0 + s.plant_mismatch.valve_map_error_percent / 100.0) {}
+        map_error_(1.0 + s.plant_mismatch.valve_map_error_percent / 100.0),
+        leak_(s.plant_mismatch.valve_leak_kg_per_pa_s) {}
 
   model::GasConductances<double> conductances(const model::BenchParameters<double>& bench,
                                               const model::BenchPressures<double>& p,
@@ -178,7 +179,8 @@ class ActuatorModel {
     model::GasConductances<double> g;
     for (int v = 0; v < layout::kGasValveCount; ++v) {
       g[v] = map_error_ * io::conductance_for_current(characteristic_, drives_[v],
-                                                      io::current_for_code(drives_[v], codes[v]), drop[v]);
+                                                      io::current_for_code(drives_[v], codes[v]), drop[v]) +
+             leak_[std::size_t(v)];
     }
     return g;
   }
@@ -187,9 +189,72 @@ class ActuatorModel {
   io::ValveCharacteristic<double> characteristic_;
   std::array<io::ValveDrive<double>, layout::kGasValveCount> drives_;
   double map_error_;  // the valves as built pass this times what the map says
+  std::array<double, 7> leak_;  // and this much when shut
 };
 
+// The longest a calibration may take (its phases add up to 13.5 s) before
+// the run gives up on the controller.
+constexpr double kCalibrationTimeoutS = 25.0;
+
+// The transducer calibration (calibration.run): the simulated bench at rest,
+// the drive's calibrate command, periods until the procedure ends. The
+// sensors' clock runs on into the run (their drift does not restart).
+calibration::CalibrationReport<double> calibrate_at_rest(const Scenario& s, Drive& drive, SensorModel& sensors,
+                                                         const ActuatorModel& actuators, double& sensor_clock_s) {
+  const double dt = s.control_period_s;
+  BenchPlant plant(s.plant_bench(), s.plant, s.rest_state());
+  const auto accepted = drive.command(telemetry::CommandCode::calibrate, 0.0f);
+  if (accepted != telemetry::CommandResult::ok) {
+    throw RunError(std::string("the controller refused the calibrate command: ") + telemetry::to_string(accepted));
+  }
+  const long limit = long(std::ceil(kCalibrationTimeoutS / dt));
+  for (long i = 0; i < limit; ++i) {
+    const auto p = model::bench_pressures(s.bench, plant.state());
+    const AdcSample sample = sensors.sample(p, sensor_clock_s);
+    sensor_clock_s += dt;
+    DriveStep d = drive.step(-1 - i, sample);  // before the run: negative period numbers
+    if (d.drives_valve_codes) d.conductances = actuators.conductances(s.bench, p, d.dac_codes);
+    plant.advance(d.conductances, dt);
+    if (!(d.status & telemetry::status_bits::kCalibrating)) {
+      const auto report = drive.calibration_report();
+      if (!report) throw RunError("the controller ended the calibration without a report");
+      return *report;
+    }
+  }
+  throw RunError("the calibration did not end within " + format_number(kCalibrationTimeoutS) + " s");
+}
+
 }  // namespace
+
+namespace {
+
+// What a failure says about the bench, and what to do (docs/control.md §9).
+std::string calibration_failure_message(const calibration::CalibrationReport<double>& r) {
+  using calibration::Failure;
+  const double mmhg = units::pa_to_mmhg(r.failure_value);
+  std::string what = "the transducer calibration failed: " + calibration_failure_text(r);
+  switch (r.failure) {
+    case Failure::fill_not_stated: return what + ": the total fill (calibration.total_fill_m3) is not stated";
+    case Failure::channel_missing: return what + ": it gave no usable sample (railed, or not converting)";
+    case Failure::unstable: return what + ": its reading moved " + format_number(mmhg) + " mmHg within a window (the bench was not at rest, or the transducer drifts)";
+    case Failure::noisy: return what + ": its scatter is " + format_number(mmhg) + " mmHg, far above the configured noise";
+    case Failure::offset_out_of_range: return what + ": it reads " + format_number(mmhg) + " mmHg at zero gauge (calibration.max_offset_mmhg)";
+    case Failure::stuck: return what + ": it rose " + format_number(mmhg) + " mmHg while the bench rose to the hold pressure (stuck, or its line is disconnected)";
+    case Failure::span_out_of_range: return what + ": its span is off by " + format_number(100.0 * r.failure_value) + " % (calibration.max_span_error)";
+    case Failure::pressure_not_reached: return what + ": Tank 1 stayed " + format_number(mmhg) + " mmHg below the hold pressure (no supply, or a large leak)";
+    case Failure::leak: return what + ": its pressure moved " + format_number(mmhg) + " mmHg during the hold (a leak: a valve seat or a fitting)";
+    case Failure::zero_moved: return what + ": its zero moved " + format_number(mmhg) + " mmHg between the two zero windows (the transducer drifts, or the liquid moved)";
+    case Failure::fault: return what + ": the supervisor latched a fault";
+    case Failure::stopped: return what + ": a stop command ended it";
+    case Failure::none: break;
+  }
+  return what;
+}
+
+}  // namespace
+
+CalibrationFailed::CalibrationFailed(const calibration::CalibrationReport<double>& report)
+    : RunError(calibration_failure_message(report)), report_(report) {}
 
 std::string csv_header() {
   std::string h;
@@ -224,6 +289,16 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
          r_sys = s.r_sys_dyn_s_cm5 * s.plant_mismatch.r_sys_factor,
          r_m = s.r_mitral_dyn_s_cm5 * s.plant_mismatch.r_mitral_factor;
   acc.set_conditions({hr_bpm, r_ao, r_sys, r_m});
+  double sensor_clock_s = 0.0;
+  std::optional<calibration::CalibrationReport<double>> calibration;
+  if (s.calibration.run) {
+    calibration = calibrate_at_rest(s, drive, sensors, actuators, sensor_clock_s);
+    if (calibration->phase != calibration::Phase::succeeded) {
+      csv.abandon();
+      throw CalibrationFailed(*calibration);
+    }
+  }
+  double v_lv_min_controlled = kNotAvailable, v_lv_max_controlled = kNotAvailable;
   std::size_t next_event = 0;
   std::array<long, 3> tank_dry{}, tank_full{};
   double first_bench_event_s = kNotAvailable;
@@ -241,6 +316,8 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
                               units::dyn_s_cm5_to_pa_s_m3(r_sys));
       } else if (e.kind == ScenarioEvent::Kind::set_sensor_bias) {
         sensors.set_bias_mmhg(e.sensor_channel, e.value);
+      } else if (e.kind == ScenarioEvent::Kind::set_sensor_drift) {
+        sensors.set_drift_mmhg_per_min(e.sensor_channel, e.value, sensor_clock_s + t);
       } else {
         const auto code = e.command_code;
         const auto result = drive.command(code, float(e.value));
@@ -255,7 +332,7 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
     }
     const auto x = plant.state();
     const auto p = model::bench_pressures(s.bench, x);
-    const AdcSample sample = sensors.sample(p);
+    const AdcSample sample = sensors.sample(p, sensor_clock_s + t);
     DriveStep d = drive.step(k, sample);
     if (d.drives_valve_codes) d.conductances = actuators.conductances(s.bench, p, d.dac_codes);
     const auto theta = plant.valve_opening();
@@ -266,6 +343,11 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
       tank_full[tank] += (bench_event >> (3 + tank)) & 1u;
     }
     if (bench_event != 0 && std::isnan(first_bench_event_s)) first_bench_event_s = t;
+    if (d.status & telemetry::status_bits::kRunning) {
+      const double v = x[model::kLvLiquidVolume];
+      v_lv_min_controlled = std::isnan(v_lv_min_controlled) ? v : std::min(v_lv_min_controlled, v);
+      v_lv_max_controlled = std::isnan(v_lv_max_controlled) ? v : std::max(v_lv_max_controlled, v);
+    }
     if (csv.get()) write_row(csv.get(), t, s.bench, plant.bench(), x, p, flows, theta, d, bench_event);
 
     const double head_m3 = ((sample.valid_mask & 0b110) == 0b110)
@@ -308,6 +390,9 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
   summary.tank_dry_periods = tank_dry;
   summary.tank_full_periods = tank_full;
   summary.first_bench_event_s = first_bench_event_s;
+  summary.v_lv_min_under_control_ml = units::m3_to_ml(v_lv_min_controlled);
+  summary.v_lv_max_under_control_ml = units::m3_to_ml(v_lv_max_controlled);
+  summary.calibration = calibration;
   const auto stats = plant.statistics();
   summary.plant_steps = stats.steps;
   summary.plant_rhs_evaluations = stats.rhs_evaluations;

@@ -39,6 +39,34 @@ const char* status_bit_name(std::uint16_t mask) { return telemetry::status_bits:
 
 }  // namespace
 
+std::string calibration_failure_text(const calibration::CalibrationReport<double>& c) {
+  std::string text = calibration::to_string(c.failure);
+  if (c.channel < layout::kPressureChannelCount) text += std::string(" on ") + kPressureChannelNames[c.channel];
+  return text;
+}
+
+nlohmann::json calibration_json(const calibration::CalibrationReport<double>& c) {
+  const bool ok = c.phase == calibration::Phase::succeeded;
+  nlohmann::json j = {{"succeeded", ok},
+                      {"failure", calibration::to_string(c.failure)},
+                      {"channel", c.channel < layout::kPressureChannelCount
+                                      ? nlohmann::json(kPressureChannelNames[c.channel])
+                                      : nlohmann::json()},
+                      {"failure_value", number_or_null(c.failure == calibration::Failure::none ? RunSummary::kNotMeasured
+                                                                                               : c.failure_value)},
+                      {"hold_mmhg", units::pa_to_mmhg(c.hold_gauge_pa)},
+                      {"head_mmhg", units::pa_to_mmhg(c.head_pa)},
+                      {"duration_periods", c.periods}};
+  nlohmann::json offsets = nlohmann::json::object(), spans = nlohmann::json::object();
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
+    offsets[kPressureChannelNames[ch]] = ok ? nlohmann::json(units::pa_to_mmhg(c.offset_pa[ch])) : nlohmann::json();
+    spans[kPressureChannelNames[ch]] = ok ? nlohmann::json(100.0 * c.span_error[ch]) : nlohmann::json();
+  }
+  j["offset_mmhg"] = offsets;
+  j["span_error_percent"] = spans;
+  return j;
+}
+
 std::optional<AuthorityLimit> RunSummary::authority_limit() const {
   std::optional<AuthorityLimit> largest;
   for (const auto& kind : kAuthorityLimits) {
@@ -86,6 +114,9 @@ nlohmann::json RunSummary::to_json() const {
        rejected_samples_per_channel ? nlohmann::json(*rejected_samples_per_channel) : nlohmann::json()},
       {"implausible_channels", implausible_channels()}, {"tank_dry_periods", tank_dry_periods},
       {"tank_full_periods", tank_full_periods}, {"first_bench_event_s", number_or_null(first_bench_event_s)},
+      {"v_lv_min_under_control_ml", number_or_null(v_lv_min_under_control_ml)},
+      {"v_lv_max_under_control_ml", number_or_null(v_lv_max_under_control_ml)},
+      {"calibration", calibration ? calibration_json(*calibration) : nlohmann::json()},
       {"sim_time_s", sim_time_s}, {"wall_time_s", wall_time_s},
       {"real_time_factor", real_time_factor}, {"plant_steps", plant_steps},
       {"plant_rhs_evaluations", plant_rhs_evaluations}};

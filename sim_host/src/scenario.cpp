@@ -94,6 +94,25 @@ model::BenchState<double> Scenario::initial_state() const {
   return x;
 }
 
+model::BenchState<double> Scenario::rest_state() const {
+  const double atm = bench.atmospheric_pressure_pa;
+  const model::BenchState<double> initial = initial_state();
+  // The tanks' bottoms are joined: at rest the three heads are equal,
+  // H·Σ(1/k_t) = the total liquid.
+  double inverse_head_sum = 0.0;
+  for (int t = 0; t < model::kLiquidTankCount; ++t) inverse_head_sum += 1.0 / bench.head_per_volume(bench.tank(t));
+  const double head_pa = model::total_liquid_volume(initial) / inverse_head_sum;
+  model::BenchState<double> x;
+  x[model::kBalanceGasMass] = atm * bench.balance_tank_volume_m3 / bench.rt();
+  for (int t = 0; t < model::kLiquidTankCount; ++t) {
+    const auto& tank = bench.tank(t);
+    const double liquid = head_pa / bench.head_per_volume(tank);
+    x[model::tank_liquid_index(t)] = liquid;
+    x[model::tank_gas_index(t)] = atm * (tank.total_volume_m3 - liquid) / bench.rt();
+  }
+  return x;
+}
+
 Scenario Scenario::at_heart_rate(double bpm) const {
   json doc = document;
   doc["heart_rate_bpm"] = bpm;
@@ -196,6 +215,12 @@ Scenario scenario_from_document(const json& document) {
   pm.r_sys_factor = r.number("plant.r_sys_factor", 0.05, 20.0);
   pm.r_mitral_factor = r.number("plant.r_mitral_factor", 0.05, 20.0);
   pm.valve_map_error_percent = r.number("plant.valve_map_error_percent", -50.0, 100.0);
+  pm.valve_leak_kg_per_pa_s = r.numbers<7>("plant.valve_leak_kg_per_pa_s", 0.0, 1.0e-3);
+  s.calibration.run = r.boolean("calibration.run");
+  s.calibration.fill_error_ml = r.number("calibration.fill_error_ml", -1.0e4, 1.0e4);
+  if (s.calibration.run && s.drive != DriveKind::closed_loop) {
+    throw ConfigError("calibration.run", "key 'calibration.run' needs drive = closed_loop (the controller calibrates)");
+  }
   if (pm.valve_map_error_percent != 0.0 && s.drive == DriveKind::open_loop) {
     // The open loop sets conductances directly: no valve map to be off.
     throw ConfigError("plant.valve_map_error_percent",
@@ -205,6 +230,8 @@ Scenario scenario_from_document(const json& document) {
   auto& sn = s.sensors;
   sn.noise_mmhg = r.number("sensors.noise_mmhg", 0.0, 100.0);
   sn.bias_mmhg = r.numbers<7>("sensors.bias_mmhg", -100.0, 100.0);
+  sn.span_error_percent = r.numbers<7>("sensors.span_error_percent", -100.0, 20.0);  // -100: sees no pressure
+  sn.drift_mmhg_per_min = r.numbers<7>("sensors.drift_mmhg_per_min", -60.0, 60.0);
   sn.enabled = r.booleans<7>("sensors.enabled");
   sn.adc_bits = static_cast<int>(r.integer("sensors.adc_bits", 8, 16));
   sn.range_min_mmhg = r.number("sensors.range_min_mmhg", -760.0, 5000.0);

@@ -80,16 +80,22 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
     };
     const std::string set = e.contains("set") ? e["set"].get<std::string>() : std::string();
     constexpr std::string_view kBias = "sensors.bias_mmhg[";
-    if (set.rfind(kBias, 0) == 0) {
-      // "sensors.bias_mmhg[i]": one transducer's offset becomes value (mmHg).
-      const std::string index = set.substr(kBias.size());
+    constexpr std::string_view kDrift = "sensors.drift_mmhg_per_min[";
+    const bool bias = set.rfind(kBias, 0) == 0, drift = set.rfind(kDrift, 0) == 0;
+    if (bias || drift) {
+      // "sensors.bias_mmhg[i]": one transducer's offset becomes value (mmHg);
+      // "sensors.drift_mmhg_per_min[i]": it drifts at value from then on.
+      const std::string_view prefix = bias ? kBias : kDrift;
+      const std::string index = set.substr(prefix.size());
       if (index.size() != 2 || index[0] < '0' || index[0] > '6' || index[1] != ']') {
-        throw ConfigError(at + ".set", "key '" + at + ".set' = '" + set +
-                                           "': a sensor bias event names sensors.bias_mmhg[0] .. sensors.bias_mmhg[6]");
+        const std::string base(prefix.substr(0, prefix.size() - 1));
+        throw ConfigError(at + ".set", "key '" + at + ".set' = '" + set + "': a sensor event names " + base +
+                                           "[0] .. " + base + "[6]");
       }
-      ev.kind = ScenarioEvent::Kind::set_sensor_bias;
+      ev.kind = bias ? ScenarioEvent::Kind::set_sensor_bias : ScenarioEvent::Kind::set_sensor_drift;
       ev.sensor_channel = index[0] - '0';
-      ev.value = required_value([](double v) { return v >= -100.0 && v <= 100.0; }, "[-100, 100] mmHg");
+      ev.value = bias ? required_value([](double v) { return v >= -100.0 && v <= 100.0; }, "[-100, 100] mmHg")
+                      : required_value([](double v) { return v >= -60.0 && v <= 60.0; }, "[-60, 60] mmHg/min");
     } else if (e.contains("set")) {
       ev.kind = ScenarioEvent::Kind::set_resistance;
       ev.resistance_key = set;
@@ -98,7 +104,7 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
       if (!known) {
         throw ConfigError(at + ".set", "key '" + at + ".set' = '" + ev.resistance_key +
                                            "' is not one of: r_ao_dyn_s_cm5, r_sys_dyn_s_cm5, r_mitral_dyn_s_cm5, "
-                                           "sensors.bias_mmhg[0..6]");
+                                           "sensors.bias_mmhg[0..6], sensors.drift_mmhg_per_min[0..6]");
       }
       ev.value = required_value([](double v) { return v > 0.0 && v <= 1.0e6; }, "(0, 1e6]");
     } else {

@@ -16,14 +16,28 @@ SensorModel::SensorModel(const SensorSettings& settings, double atmospheric_pres
       full_scale_((1 << settings.adc_bits) - 1),
       rng_(seed) {}
 
-AdcSample SensorModel::sample(const model::BenchPressures<double>& absolute_pa) {
+void SensorModel::set_drift_mmhg_per_min(int channel, double rate, double t_s) {
+  const auto i = static_cast<std::size_t>(channel);
+  drifted_mmhg_[i] += settings_.drift_mmhg_per_min[i] * (t_s - drift_since_s_[i]) / 60.0;
+  drift_since_s_[i] = t_s;
+  settings_.drift_mmhg_per_min[i] = rate;
+}
+
+double SensorModel::reading_pa(int channel, double gauge_pa, double t_s) const {
+  const auto i = static_cast<std::size_t>(channel);
+  const double drift_mmhg = drifted_mmhg_[i] + settings_.drift_mmhg_per_min[i] * (t_s - drift_since_s_[i]) / 60.0;
+  const double offset_mmhg = settings_.bias_mmhg[i] + drift_mmhg;
+  return (1.0 + settings_.span_error_percent[i] / 100.0) * gauge_pa + units::mmhg_to_pa(offset_mmhg);
+}
+
+AdcSample SensorModel::sample(const model::BenchPressures<double>& absolute_pa, double t_s) {
   AdcSample out;
   for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     // Draw noise for every channel, enabled or not, so that disabling one
     // does not change the noise the others see for the same seed.
     const double noise_pa = units::mmhg_to_pa(settings_.noise_mmhg) * unit_normal_(rng_);
     if (!settings_.enabled[ch]) continue;
-    const double gauge_pa = absolute_pa[ch] - atmospheric_pa_ + units::mmhg_to_pa(settings_.bias_mmhg[ch]) + noise_pa;
+    const double gauge_pa = reading_pa(ch, absolute_pa[ch] - atmospheric_pa_, t_s) + noise_pa;
     const double counts = std::nearbyint((gauge_pa - offset_pa_) / pa_per_count_);
     out.counts[ch] = static_cast<std::uint16_t>(std::clamp(counts, 0.0, double(full_scale_)));
     out.valid_mask = static_cast<std::uint8_t>(out.valid_mask | (1u << ch));

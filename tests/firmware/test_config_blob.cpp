@@ -31,18 +31,20 @@ std::uint32_t le32(const Blob& b, std::size_t at) {
 TEST(ConfigBlob, HeaderPayloadAndCrcAreWhereTheFormatSays) {
   const config::Config c = pv_config();
   const Blob blob = encode_blob(c);
-  ASSERT_EQ(blob.size(), 747u);
-  EXPECT_EQ(config::kPayloadSize, 737u);
+  ASSERT_EQ(blob.size(), 771u);
+  EXPECT_EQ(config::kPayloadSize, 761u);
   EXPECT_EQ(std::string(blob.begin(), blob.begin() + 4), "HMCG") << "magic, little-endian";
-  EXPECT_EQ(le16(blob, 4), 3u) << "format version";
-  EXPECT_EQ(le16(blob, 6), 747u) << "blob_length counts the whole blob";
+  EXPECT_EQ(le16(blob, 4), 4u) << "format version";
+  EXPECT_EQ(le16(blob, 6), 771u) << "blob_length counts the whole blob";
   EXPECT_EQ(le32(blob, 8), std::bit_cast<std::uint32_t>(c.bench.gas_constant_j_per_kg_k)) << "first payload field";
   EXPECT_EQ(le16(blob, 8 + 733 - 4), c.safety.max_missing_steps) << "format 2's u16 before its last";
   EXPECT_EQ(le16(blob, 8 + 733 - 2), c.safety.max_rejected_steps) << "format 2's last payload field";
   EXPECT_EQ(le32(blob, 8 + 733), std::bit_cast<std::uint32_t>(c.ekf.disagreement_gate_factor))
       << "format 3's field follows format 2's payload";
-  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(745));
-  EXPECT_EQ(le16(blob, 745), crc) << "CRC-16 of everything before it, little-endian";
+  EXPECT_EQ(le32(blob, 8 + 737), std::bit_cast<std::uint32_t>(c.calibration.total_fill_m3))
+      << "format 4's fields follow format 3's";
+  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(769));
+  EXPECT_EQ(le16(blob, 769), crc) << "CRC-16 of everything before it, little-endian";
 }
 
 TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
@@ -263,6 +265,18 @@ const std::vector<BadField>& bad_fields() {
        {BlobError::out_of_range, Field::safety_max_rejected_steps, 0}},
       {"LV window beyond the tank", [](auto& c) { c.safety.max_lv_volume_m3 = 1.0e-3f; },
        {BlobError::out_of_range, Field::safety_max_lv_volume_m3, 0}},
+      {"calibration hold at the tank limit", [](auto& c) { c.calibration.hold_gauge_pa = c.safety.max_tank_gauge_pa; },
+       {BlobError::out_of_range, Field::calibration_hold_gauge_pa, 0}},
+      {"no calibration hold", [](auto& c) { c.calibration.hold_gauge_pa = 0.0f; },
+       {BlobError::out_of_range, Field::calibration_hold_gauge_pa, 0}},
+      {"a stated fill the tanks cannot hold", [](auto& c) { c.calibration.total_fill_m3 = 4.0e-3f; },
+       {BlobError::out_of_range, Field::calibration_total_fill_m3, 0}},
+      {"a negative stated fill", [](auto& c) { c.calibration.total_fill_m3 = -1.0e-6f; },
+       {BlobError::out_of_range, Field::calibration_total_fill_m3, 0}},
+      {"no span tolerance", [](auto& c) { c.calibration.max_span_error = 0.0f; },
+       {BlobError::out_of_range, Field::calibration_max_span_error, 0}},
+      {"no fill tolerance", [](auto& c) { c.safety.max_fill_error_m3 = 0.0f; },
+       {BlobError::out_of_range, Field::safety_max_fill_error_m3, 0}},
   };
   return cases;
 }

@@ -76,6 +76,36 @@ add_test(NAME qemu_lockstep_summary_comparison_sees_the_double_core
 set_tests_properties(qemu_lockstep_pv_summary_equals_host_float_core qemu_lockstep_summary_comparison_sees_the_double_core
   PROPERTIES FIXTURES_REQUIRED "qemu_pv_run;host_float_pv_run;host_double_pv_run")
 
+# The transducer calibration on the firmware (docs/control.md §9): a short pv
+# run after the calibration command, with offsets and spans on every channel;
+# every valve frame and the CalibrationReport equal the host float core's
+# (the lockstep compares each), the log replays bit for bit (the replay
+# compares the report too), and the summary — the calibration's findings
+# with it — equals the host float run's.
+set(hmcl_calibration_errors --set calibration.run=true --set "sensors.bias_mmhg=[0.5,-1,1.5,-2,2,0.7,-0.4]"
+    --set "sensors.span_error_percent=[0.3,-0.8,1,0.2,-1,0.6,-0.5]" --duration 2 --set summary_beats=1)
+add_test(NAME qemu_lockstep_calibration_run
+  COMMAND ${run_test} --qemu --fresh ${work}/calibration-qemu.log --fresh ${work}/calibration-qemu.json
+          ${hmcl_qemu_firmware}
+          -- ${sim} --scenario pv ${hmcl_calibration_errors} --target qemu --image ${hmcl_qemu_firmware}
+          --log ${work}/calibration-qemu.log --summary ${work}/calibration-qemu.json --quiet)
+set_tests_properties(qemu_lockstep_calibration_run PROPERTIES FIXTURES_SETUP qemu_calibration_run TIMEOUT 600)
+add_test(NAME host_float_calibration_run
+  COMMAND ${run_test} --fresh ${work}/calibration-host-float.json
+          -- ${sim} --scenario pv ${hmcl_calibration_errors} --set core_scalar=float
+          --summary ${work}/calibration-host-float.json --quiet)
+set_tests_properties(host_float_calibration_run PROPERTIES FIXTURES_SETUP host_float_calibration_run)
+add_test(NAME qemu_lockstep_calibration_bit_exact
+  COMMAND ${run_test} ${work}/calibration-qemu.log
+          -- python3 ${check_replay} ${replay} ${work}/calibration-qemu.log --board qemu-mps2-an500 --periods 15500
+          --calibration-reports 1)
+set_tests_properties(qemu_lockstep_calibration_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_calibration_run)
+add_test(NAME qemu_lockstep_calibration_summary_equals_host_float_core
+  COMMAND ${run_test} ${work}/calibration-qemu.json ${work}/calibration-host-float.json
+          -- python3 ${compare} ${work}/calibration-qemu.json ${work}/calibration-host-float.json --a-from-board-id=2)
+set_tests_properties(qemu_lockstep_calibration_summary_equals_host_float_core PROPERTIES
+  FIXTURES_REQUIRED "qemu_calibration_run;host_float_calibration_run")
+
 # Each failure must end with exit status 3 and its message; the script's
 # `timeout` is only a hang guard (it fails with "hung"), never a speed check.
 foreach(failure IN ITEMS qemu_missing image_missing no_hello exits_before_hello dies_mid_run)

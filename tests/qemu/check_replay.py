@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Replays a link log with hmcl-replay --check and passes only if every one of
 the expected periods was replayed and every ValveCommand matched, bit for
-bit, AND the log came from the expected board.
+bit, AND the log came from the expected board (and, with
+--calibration-reports, held K CalibrationReports that equal the replay's).
 
-usage: check_replay.py HMCL_REPLAY LOG --board NAME --periods N
+usage: check_replay.py HMCL_REPLAY LOG --board NAME --periods N [--calibration-reports K]
 
 The board is checked twice: in the log itself (its first frame must be a
 Hello whose board_id is NAME's, decoded here from docs/formats.md
@@ -67,6 +68,7 @@ def main():
         replay, log = args[0], args[1]
         options = dict(zip(args[2::2], args[3::2]))
         board, periods = options["--board"], int(options["--periods"])
+        calibration_reports = int(options.get("--calibration-reports", "0"))
     except (IndexError, KeyError, ValueError):
         sys.exit(__doc__)
     problems = []
@@ -97,7 +99,7 @@ def main():
         else:
             problems.append("hmcl-replay wrote no --summary")
     expected = {"board": board, "periods": periods, "compared": periods, "mismatches": 0,
-                "bad_frames": 0, "fault_records": 0}
+                "bad_frames": 0, "fault_records": 0, "calibration_reports": calibration_reports}
     for key, value in expected.items():
         if summary and summary.get(key) != value:
             problems.append(f"replay summary: {key} = {summary.get(key)!r}, expected {value!r}")

@@ -307,6 +307,18 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
       {"wrong --set type", "--scenario pv --set heart_rate_bpm=fast", "heart_rate_bpm"},
       {"bad choice", "--scenario pv --set controller=pid", "controller"},
       {"array length", "--scenario pv --set sensors.bias_mmhg=[1,2]", "sensors.bias_mmhg"},
+      {"span error beyond its range", "--scenario pv --set sensors.span_error_percent=[0,0,0,0,0,0,21]",
+       "sensors.span_error_percent"},
+      {"drift beyond its range", "--scenario pv --set sensors.drift_mmhg_per_min=[61,0,0,0,0,0,0]",
+       "sensors.drift_mmhg_per_min"},
+      {"calibration in the open loop", "--scenario pv --set drive=open_loop --set calibration.run=true",
+       "calibration.run"},
+      {"hold pressure above the tank limit", "--scenario pv --set calibration.hold_mmhg=260",
+       "calibration.hold_mmhg"},
+      {"negative leak", "--scenario pv --set plant.valve_leak_kg_per_pa_s=[0,0,-1e-9,0,0,0,0]",
+       "plant.valve_leak_kg_per_pa_s"},
+      {"drift event channel", R"(--scenario pv --set 'events=[{"t_s":1,"set":"sensors.drift_mmhg_per_min[7]","value":1}]')",
+       "events[0].set"},
       {"v_ref order", "--scenario pv --set v_ref_min_ml=130", "v_ref_min_ml"},
       {"unreadable file", dir.file("does-not-exist.json"), "does-not-exist.json"},
       {"malformed JSON", malformed, "bad.json"},
@@ -508,6 +520,31 @@ TEST(HmclSimCli, FaultedRunWritesNullForWhatWasNotMeasured) {
   }
   EXPECT_EQ(s["r_mitral_dyn_s_cm5"], 66.66);  // the bench was there, measured or not
   EXPECT_TRUE(s["first_fault_s"].is_number());
+}
+
+TEST(HmclSimCli, AFailedCalibrationExitsSixNamesTheChannelAndWritesNothing) {
+  ScratchDir dir;
+  const Result r = run("--scenario pv --quiet --set calibration.run=true "
+                       "--set 'sensors.span_error_percent=[0,-100,0,0,0,0,0]' --summary " + dir.file("s.json") +
+                       " --csv " + dir.file("r.csv"));
+  EXPECT_EQ(r.exit_code, 6) << r.output;
+  EXPECT_NE(r.output.find("the transducer calibration failed: stuck on p_lv_gas"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the controller keeps its configuration"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.json")));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("r.csv")));
+}
+
+TEST(HmclSimCli, ACalibratedRunReportsWhatItFound) {
+  ScratchDir dir;
+  const Result r = run("--scenario pv --set calibration.run=true --set 'sensors.bias_mmhg=[0,-2,0,0,0,0,0]' "
+                       "--summary " + dir.file("s.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("calibration (13.5 s, hold"), std::string::npos) << r.output;
+  const auto s = read_json(dir.file("s.json"));
+  EXPECT_EQ(s["calibration"]["succeeded"], true);
+  EXPECT_NEAR(s["calibration"]["offset_mmhg"]["p_lv_gas"].get<double>(), -2.0, 0.1);
+  EXPECT_TRUE(s["calibration"]["channel"].is_null());
+  EXPECT_GE(s["v_lv_min_under_control_ml"].get<double>(), 45.0);
 }
 
 TEST(HmclSimCli, FaultedSweepRunIsNamed) {

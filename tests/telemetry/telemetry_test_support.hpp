@@ -156,10 +156,22 @@ template <> inline ConfigAck random_message<ConfigAck>(TestRng& rng) {
   return m;
 }
 
+template <> inline CalibrationReport random_message<CalibrationReport>(TestRng& rng) {
+  CalibrationReport m;
+  m.succeeded = rng.u8();
+  m.failure = rng.u8();
+  m.channel = rng.u8();
+  m.failure_value = rng.f32();
+  for (auto& v : m.offset_pa) v = rng.f32();
+  for (auto& v : m.span_error_e5) v = static_cast<std::int16_t>(rng.u16());
+  return m;
+}
+
 // A random message of a random type, as a Message.
 inline Message random_any_message(TestRng& rng) {
   const std::uint32_t sequence = rng.u32();
-  switch (rng.below(9)) {
+  switch (rng.below(10)) {
+    case 8: return Message::from(random_message<CalibrationReport>(rng), sequence);
     case 6: return Message::from(random_message<ConfigChunk>(rng), sequence);
     case 7: return Message::from(random_message<ConfigAck>(rng), sequence);
     case 0: return Message::from(random_message<SensorSample>(rng), sequence);
@@ -251,6 +263,15 @@ inline ::testing::AssertionResult identical(const ConfigAck& a, const ConfigAck&
   HMCL_SAME(index, a.index == b.index);
   HMCL_SAME(next_offset, a.next_offset == b.next_offset);
   HMCL_SAME(config_crc, a.config_crc == b.config_crc);
+  return ::testing::AssertionSuccess();
+}
+inline ::testing::AssertionResult identical(const CalibrationReport& a, const CalibrationReport& b) {
+  HMCL_SAME(succeeded, a.succeeded == b.succeeded);
+  HMCL_SAME(failure, a.failure == b.failure);
+  HMCL_SAME(channel, a.channel == b.channel);
+  HMCL_SAME(failure_value, same_bits(a.failure_value, b.failure_value));
+  for (std::size_t i = 0; i < a.offset_pa.size(); ++i) HMCL_SAME(offset_pa, same_bits(a.offset_pa[i], b.offset_pa[i]));
+  HMCL_SAME(span_error_e5, a.span_error_e5 == b.span_error_e5);
   return ::testing::AssertionSuccess();
 }
 #undef HMCL_SAME

@@ -44,6 +44,8 @@ TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(Hello::kPayloadSize, 4u + 1 + 2 + 1);
   EXPECT_EQ(ConfigChunk::kPayloadSize, 2u + 2 + 1 + kConfigChunkDataSize);
   EXPECT_EQ(ConfigAck::kPayloadSize, 1u + 1 + 1 + 1 + 2 + 2);
+  EXPECT_EQ(CalibrationReport::kPayloadSize, 1u + 1 + 1 + 4 + 7 * 4 + 7 * 2);
+  EXPECT_LE(CalibrationReport::kPayloadSize, ValveCommand::kPayloadSize) << "it does not raise the largest frame";
   EXPECT_EQ(kConfigChunkDataSize, 45u);
   EXPECT_EQ(ConfigChunk::kPayloadSize, ValveCommand::kPayloadSize) << "ConfigChunk is as large as ValveCommand";
   EXPECT_EQ(kMaxPayloadSize, Telemetry::kPayloadSize) << "Telemetry, with the resistance estimates, is the largest";
@@ -56,7 +58,8 @@ TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(payload_size(static_cast<MessageType>(0x00)), 0u);
   EXPECT_EQ(payload_size(MessageType::config_chunk), 50u);
   EXPECT_EQ(payload_size(MessageType::config_ack), 8u);
-  EXPECT_EQ(payload_size(static_cast<MessageType>(0x0A)), 0u);
+  EXPECT_EQ(payload_size(MessageType::calibration_report), 49u);
+  EXPECT_EQ(payload_size(static_cast<MessageType>(0x0B)), 0u);
 }
 
 // ---- the frame list ------------------------------------------------------------
@@ -74,6 +77,7 @@ const char* specified_name(MessageType type) {
     case MessageType::hello: return "Hello";
     case MessageType::config_chunk: return "ConfigChunk";
     case MessageType::config_ack: return "ConfigAck";
+    case MessageType::calibration_report: return "CalibrationReport";
   }
   return nullptr;
 }
@@ -315,6 +319,27 @@ TEST(WireLayout, ConfigAck) {
   EXPECT_EQ(le16(raw, P + 6), 0xDA5F);
 }
 
+TEST(WireLayout, CalibrationReport) {
+  CalibrationReport m{};
+  m.succeeded = 0;
+  m.failure = 6;  // stuck
+  m.channel = 2;
+  m.failure_value = 1.5f;
+  m.offset_pa = {1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f};
+  m.span_error_e5 = {-1, 2, -3, 4, -5, 6, -32767};
+  const Bytes raw = test::unstuff(test::wire_frame(m, 23));
+  expect_envelope(raw, MessageType::calibration_report, 23, 49);
+  EXPECT_EQ(raw[P + 0], 0);
+  EXPECT_EQ(raw[P + 1], 6);
+  EXPECT_EQ(raw[P + 2], 2);
+  EXPECT_EQ(le32(raw, P + 3), std::bit_cast<std::uint32_t>(1.5f));
+  EXPECT_EQ(le32(raw, P + 7), std::bit_cast<std::uint32_t>(1.0f));
+  EXPECT_EQ(le32(raw, P + 31), std::bit_cast<std::uint32_t>(7.0f));
+  EXPECT_EQ(le16(raw, P + 35), 0xFFFF);  // −1, two's complement
+  EXPECT_EQ(le16(raw, P + 37), 2);
+  EXPECT_EQ(le16(raw, P + 47), 0x8001);  // −32767
+}
+
 // ---- corruption --------------------------------------------------------------
 
 TYPED_TEST(FrameRoundTrip, EverySingleBitFlipIsRejectedAsCorruption) {
@@ -501,7 +526,8 @@ TEST(Frames, StatusBitsAreDistinctAndNamed) {
                                  status_bits::kWatchdogResetSeen, status_bits::kConfigFallback,
                                  status_bits::kLockstep,       status_bits::kOutputSaturated,
                                  status_bits::kFillLimited,    status_bits::kEjectLimited,
-                                 status_bits::kSupplyLimited,  status_bits::kModelDisagreement};
+                                 status_bits::kSupplyLimited,  status_bits::kModelDisagreement,
+                                 status_bits::kCalibrating};
   std::uint16_t all = 0;
   for (std::size_t i = 0; i < std::size(flags); ++i) {
     EXPECT_EQ(std::popcount(flags[i]), 1);

@@ -28,7 +28,7 @@ inline constexpr bool kIsWireEnum<T, true> = std::is_same_v<std::underlying_type
 
 template <class T>
 inline constexpr bool kIsWireScalar =
-    std::is_same_v<T, std::uint8_t> || std::is_same_v<T, std::uint16_t> ||
+    std::is_same_v<T, std::uint8_t> || std::is_same_v<T, std::uint16_t> || std::is_same_v<T, std::int16_t> ||
     std::is_same_v<T, std::uint32_t> || std::is_same_v<T, float> || kIsWireEnum<T>;
 
 template <class T>
@@ -50,6 +50,8 @@ class ByteWriter {
       put(static_cast<std::uint8_t>(value));
     } else if constexpr (std::is_same_v<T, float>) {
       (*this)(std::bit_cast<std::uint32_t>(value));
+    } else if constexpr (std::is_same_v<T, std::int16_t>) {
+      (*this)(std::bit_cast<std::uint16_t>(value));  // two's complement
     } else {
       for (std::size_t i = 0; i < sizeof(T); ++i) put(static_cast<std::uint8_t>(value >> (8 * i)));
     }
@@ -84,6 +86,10 @@ class ByteReader {
       std::uint32_t bits = 0;
       (*this)(bits);
       value = std::bit_cast<float>(bits);
+    } else if constexpr (std::is_same_v<T, std::int16_t>) {
+      std::uint16_t bits = 0;
+      (*this)(bits);
+      value = std::bit_cast<std::int16_t>(bits);
     } else {
       T assembled = 0;
       for (std::size_t i = 0; i < sizeof(T); ++i) {

@@ -156,6 +156,14 @@ constexpr void check_valve_characteristic(const io::ValveCharacteristic<float>& 
                 BE::out_of_range, Field::p1_ref_gauge_pa);
   check.require(s.max_lv_volume_m3 > s.min_lv_volume_m3 && s.max_lv_volume_m3 <= b.lv.total_volume_m3,
                 BE::out_of_range, Field::safety_max_lv_volume_m3);
+  // The calibration's hold never above a safety limit, and reachable from the compressor.
+  const auto& cal = c.calibration;
+  check.require(cal.hold_gauge_pa < s.max_tank_gauge_pa && cal.hold_gauge_pa < s.max_balance_gauge_pa &&
+                    cal.hold_gauge_pa < compressor_gauge_pa,
+                BE::out_of_range, Field::calibration_hold_gauge_pa);
+  // A stated fill the three tanks can hold (0: not stated).
+  check.require(cal.total_fill_m3 < b.lv.total_volume_m3 + b.ao.total_volume_m3 + b.la.total_volume_m3,
+                BE::out_of_range, Field::calibration_total_fill_m3);
   return check.first;
 }
 

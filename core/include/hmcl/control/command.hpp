@@ -16,6 +16,7 @@ enum class CommandCode : std::uint8_t {
   set_p1_ref_mmhg = 6,
   clear_faults = 7,
   ping = 8,
+  calibrate = 9,  // the transducer calibration (docs/control.md §9); stop aborts it
 };
 
 enum class CommandResult : std::uint8_t {
@@ -23,6 +24,8 @@ enum class CommandResult : std::uint8_t {
   rejected_out_of_range = 1,
   rejected_while_faulted = 2,
   unknown_command = 3,
+  rejected_while_running = 4,      // calibrate while a run is on: stop first
+  rejected_while_calibrating = 5,  // start or calibrate while a calibration is on
 };
 
 [[nodiscard]] constexpr const char* to_string(CommandCode command) noexcept {
@@ -35,6 +38,7 @@ enum class CommandResult : std::uint8_t {
     case CommandCode::set_p1_ref_mmhg: return "set_p1_ref_mmhg";
     case CommandCode::clear_faults: return "clear_faults";
     case CommandCode::ping: return "ping";
+    case CommandCode::calibrate: return "calibrate";
   }
   return "unknown command";
 }
@@ -45,6 +49,8 @@ enum class CommandResult : std::uint8_t {
     case CommandResult::rejected_out_of_range: return "rejected_out_of_range";
     case CommandResult::rejected_while_faulted: return "rejected_while_faulted";
     case CommandResult::unknown_command: return "unknown_command";
+    case CommandResult::rejected_while_running: return "rejected_while_running";
+    case CommandResult::rejected_while_calibrating: return "rejected_while_calibrating";
   }
   return "unknown command result";
 }

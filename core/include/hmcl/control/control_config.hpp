@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <span>
 
+#include "hmcl/calibration/sensor_calibration_procedure.hpp"
 #include "hmcl/control/fbl_controller.hpp"
 #include "hmcl/control/paper_controller.hpp"
 #include "hmcl/control/reference_generator.hpp"
@@ -42,6 +43,7 @@ struct ControlConfig {
   FblGains<T> fbl{};
   PaperGains<T> paper{};
   safety::SafetyLimits<T> safety{};
+  calibration::CalibrationSettings<T> calibration{};
 
   model::GasConductances<T> max_conductances() const {
     model::GasConductances<T> g;

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 
+#include "hmcl/calibration/sensor_calibration_procedure.hpp"
 #include "hmcl/control/command.hpp"
 #include "hmcl/control/control_config.hpp"
 #include "hmcl/control/fbl_controller.hpp"
@@ -83,6 +84,10 @@ struct ControlState {
   model::GasConductances<T> applied = model::GasConductances<T>::Zero();
   T p1_ref_pa{};  // absolute
   bool running = false;
+  // The transducer calibration (a command): while active it has the valves,
+  // and the estimator and controller wait.
+  calibration::SensorCalibrationProcedure<T> calibration{};
+  bool calibration_taken = false;  // its result is in the configuration
   std::uint32_t step_index = 0;
   StepReport<T> report{};
 };
@@ -99,11 +104,29 @@ void reset(ControlState<T>& s, const ControlConfig<T>& c) {
 // A new configuration while stopped: the state starts over as after reset,
 // except the faults latched under the old one, which stay latched until
 // clear_faults (docs/control.md §7): an upload is not a way to clear them.
+// The last calibration's report stays too (what it found is still news).
 template <typename T>
 void reconfigure(ControlState<T>& s, const ControlConfig<T>& c) {
   const std::uint16_t latched = s.supervisor.latched;
+  const calibration::SensorCalibrationProcedure<T> last_calibration = s.calibration;
+  const bool taken = s.calibration_taken;
   reset(s, c);
   s.supervisor.latched = latched;
+  s.calibration = last_calibration;
+  s.calibration_taken = taken;
+}
+
+// After a step: a calibration that has just succeeded becomes the
+// configuration's transducer lines (and the state starts over on them, as
+// after an upload). True when `c` changed: a board stores it as it would an
+// uploaded configuration.
+template <typename T>
+bool take_calibration(ControlState<T>& s, ControlConfig<T>& c) {
+  if (s.calibration.report().phase != calibration::Phase::succeeded || s.calibration_taken) return false;
+  c.sensors = s.calibration.calibrated(c.sensors);
+  reconfigure(s, c);
+  s.calibration_taken = true;
+  return true;
 }
 
 namespace detail {
@@ -125,6 +148,82 @@ model::GasConductances<T> controller_conductances(ControlState<T>& s, const Cont
   return s.report.fbl.conductances;
 }
 
+// What the supervisor needs beyond the readings: the estimate's liquid and
+// the tanks' head limits.
+template <typename T>
+void describe_liquid(const ControlConfig<T>& c, const estimation::Ekf<T>& ekf, safety::SupervisorInputs<T>& watch) {
+  using namespace model;
+  for (int t = 0; t < kLiquidTankCount; ++t) {
+    const LiquidTankGeometry<T>& tank = c.bench.tank(t);
+    watch.full_head_pa[t] = c.bench.head_per_volume(tank) * tank.total_volume_m3;
+  }
+  watch.stated_fill_m3 = c.calibration.total_fill_m3;
+  if (!ekf.initialized()) {
+    watch.stated_fill_m3 = T(0);  // nothing estimated yet
+    return;
+  }
+  const auto x = ekf.state();
+  const auto P = ekf.covariance();
+  watch.total_liquid_estimate_m3 = x[kLvLiquidVolume] + x[kAoLiquidVolume] + x[kLaLiquidVolume];
+  T variance = T(0);
+  for (int i : {int(kLvLiquidVolume), int(kAoLiquidVolume), int(kLaLiquidVolume)}) {
+    for (int j : {int(kLvLiquidVolume), int(kAoLiquidVolume), int(kLaLiquidVolume)}) variance += P(i, j);
+  }
+  watch.total_liquid_sigma_m3 = variance > T(0) ? std::sqrt(variance) : T(0);
+}
+
+// A period of the transducer calibration: the procedure has the valves, the
+// supervisor watches the readings (no estimate runs meanwhile).
+template <typename T>
+ValveOutputs<T> calibration_step(ControlState<T>& s, const ControlConfig<T>& c, const io::SensorSample& sample,
+                                 const model::BenchPressures<T>& gauge, const model::BenchPressures<T>& absolute) {
+  using namespace model;
+  namespace sb = status_bits;
+  StepReport<T>& r = s.report;
+  safety::SupervisorInputs<T> watch;
+  watch.measured_gauge_pa = gauge;
+  watch.usable_mask = r.usable_mask;
+  watch.enabled_mask = c.sensors.enabled_mask;
+  watch.estimating = false;
+  describe_liquid(c, s.ekf, watch);
+  s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
+  const GasConductances<T> g_max = c.max_conductances();
+  GasConductances<T> wanted = safety::safe_state_conductances(g_max);
+  ValveOutputs<T> out;
+  if (s.supervisor.latched != 0) {
+    // Name the channel where there is one: a missing one, or one above its limit.
+    std::uint8_t channel = calibration::kNoChannel;
+    calibration::Failure why = calibration::Failure::fault;
+    for (int ch = kPressureChannelCount - 1; ch >= 0; --ch) {
+      const T limit = ch == kBalancePressure ? c.safety.max_balance_gauge_pa : c.safety.max_tank_gauge_pa;
+      if (((r.usable_mask >> ch) & 1u) && gauge[ch] > limit) channel = std::uint8_t(ch);
+    }
+    for (int ch = kPressureChannelCount - 1; ch >= 0; --ch) {
+      if (s.supervisor.missing_run[ch] > c.safety.max_missing_steps) {
+        channel = std::uint8_t(ch);
+        why = calibration::Failure::channel_missing;
+      }
+    }
+    s.calibration.abort(why, channel);
+  } else {
+    wanted = s.calibration.step(c.bench, c.sensors, c.sensor_sigma_pa, g_max, sample, gauge);
+  }
+  out.status |= s.calibration.active() ? sb::kCalibrating : sb::kSafeState;
+  const GasConductances<T> drop = gas_valve_pressure_differences(c.bench, absolute);
+  for (int v = 0; v < kGasValveCount; ++v) {
+    const bool full = !(wanted[v] < g_max[v]);
+    const auto setting = io::valve_setting(c.valve_characteristic, c.valves[v], wanted[v], drop[v], full);
+    out.dac_codes[v] = setting.code;
+    out.conductances[v] = setting.conductance;
+  }
+  s.applied = out.conductances;
+  out.fault_code = s.supervisor.latched;
+  if (s.supervisor.latched != 0) out.status |= sb::kFaultLatched;
+  if (s.supervisor.latched & safety::faults::kSensorFaults) out.status |= sb::kSensorFault;
+  ++s.step_index;
+  return out;
+}
+
 }  // namespace detail
 
 template <typename T>
@@ -144,6 +243,8 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
     absolute[ch] = gauge[ch] + atm;
     if (c.sensors.usable(ch, sample)) r.usable_mask = static_cast<std::uint8_t>(r.usable_mask | (1u << ch));
   }
+
+  if (s.calibration.active()) return detail::calibration_step(s, c, sample, gauge, absolute);
 
   // Estimator.
   if (!s.ekf.initialized()) {
@@ -181,6 +282,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.parameters_at_bound = s.ekf.parameters_at_bound();
   watch.estimator_healthy = s.ekf.healthy(c.bench);
   watch.lv_volume_estimate_m3 = x[kLvLiquidVolume];
+  detail::describe_liquid(c, s.ekf, watch);
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
 
   ValveOutputs<T> out;
@@ -237,6 +339,7 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
   auto reject = [&](float now) { return CommandReply{CommandResult::rejected_out_of_range, now}; };
   switch (code) {
     case CommandCode::start:
+      if (s.calibration.active()) return {CommandResult::rejected_while_calibrating, 0.0f};
       if (s.supervisor.latched != 0 || !s.ekf.initialized()) return {CommandResult::rejected_while_faulted, 0.0f};
       if (!s.running) {
         s.reference.reset(s.requested, c.control_period_s);
@@ -246,7 +349,18 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
       return {CommandResult::ok, 1.0f};
     case CommandCode::stop:
       s.running = false;
+      s.calibration.abort(calibration::Failure::stopped);
       return {CommandResult::ok, 0.0f};
+    case CommandCode::calibrate:
+      // From the bench at rest: its result replaces the transducer lines
+      // (take_calibration); the estimator starts again after it.
+      if (s.running) return {CommandResult::rejected_while_running, 0.0f};
+      if (s.calibration.active()) return {CommandResult::rejected_while_calibrating, 1.0f};
+      if (s.supervisor.latched != 0) return {CommandResult::rejected_while_faulted, 0.0f};
+      s.calibration.begin(c.calibration, c.bench, c.sensors, c.control_period_s);
+      s.calibration_taken = false;
+      s.ekf = {};
+      return {CommandResult::ok, s.calibration.active() ? 1.0f : 0.0f};
     case CommandCode::set_heart_rate_bpm:
       if (!finite || !(v >= T(kMinHeartRateBpm) && v <= T(kMaxHeartRateBpm))) {
         return reject(float(s.requested.heart_rate_bpm));

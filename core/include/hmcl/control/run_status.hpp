@@ -26,8 +26,9 @@ inline constexpr std::uint16_t kFillLimited = 1u << 10;        //   filling, wit
 inline constexpr std::uint16_t kEjectLimited = 1u << 11;       //   ejecting, with g2 at its limit or P_LV at the P1 ceiling
 inline constexpr std::uint16_t kSupplyLimited = 1u << 12;      // g1 at its limit and P1 more than 2 mmHg below its target
 inline constexpr std::uint16_t kModelDisagreement = 1u << 13;  // two or more channels beyond the gate: the model is relearned
-inline constexpr std::uint16_t kDefinedMask = (1u << 14) - 1u;
-inline constexpr unsigned kDefinedCount = 14;
+inline constexpr std::uint16_t kCalibrating = 1u << 14;        // the transducer calibration has the valves
+inline constexpr std::uint16_t kDefinedMask = (1u << 15) - 1u;
+inline constexpr unsigned kDefinedCount = 15;
 
 // Name of status bit `bit` (0..15), or nullptr for a reserved bit.
 [[nodiscard]] constexpr const char* name(unsigned bit) noexcept {
@@ -35,7 +36,7 @@ inline constexpr unsigned kDefinedCount = 14;
       "running",         "safe_state", "fault_latched", "sensor_fault",
       "estimator_fault", "overrun",    "watchdog_reset_seen", "config_fallback",
       "lockstep",        "output_saturated", "fill_limited", "eject_limited",
-      "supply_limited",  "model_disagreement"};
+      "supply_limited",  "model_disagreement", "calibrating"};
   return bit < kNames.size() ? kNames[bit] : nullptr;
 }
 

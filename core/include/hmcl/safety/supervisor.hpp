@@ -21,14 +21,15 @@ inline constexpr std::uint16_t kSensorImplausible = 1u << 3;     // a channel ke
 inline constexpr std::uint16_t kEstimatorDiverged = 1u << 4;     // EKF state or covariance not physical
 inline constexpr std::uint16_t kVolumeOutOfRange = 1u << 5;      // V_LV estimate outside its window
 inline constexpr std::uint16_t kOverrun = 1u << 6;               // a step missed its deadline (firmware)
-inline constexpr std::uint16_t kSensorFaults = kSensorMissing | kSensorImplausible;
-inline constexpr unsigned kCount = 7;
+inline constexpr std::uint16_t kLiquidImbalance = 1u << 7;       // the estimated total liquid is not the stated fill
+inline constexpr std::uint16_t kSensorFaults = kSensorMissing | kSensorImplausible | kLiquidImbalance;
+inline constexpr unsigned kCount = 8;
 
 // Name of fault bit `bit`, or nullptr for a bit the supervisor does not set.
 constexpr const char* name(unsigned bit) {
   constexpr const char* kNames[kCount] = {"overpressure",       "supply_overpressure", "sensor_missing",
                                           "sensor_implausible", "estimator_diverged",  "volume_out_of_range",
-                                          "overrun"};
+                                          "overrun",            "liquid_imbalance"};
   return bit < kCount ? kNames[bit] : nullptr;
 }
 }  // namespace faults
@@ -41,7 +42,14 @@ struct SafetyLimits {
   T max_lv_volume_m3{};
   std::uint16_t max_missing_steps = 0;      // consecutive unusable samples of an enabled channel
   std::uint16_t max_rejected_steps = 0;     // consecutive innovation-gate rejections
+  T max_fill_error_m3{};                    // estimated total liquid vs the stated fill
 };
+
+// A tank's measured head (bottom − gas) may be this far outside [0, full
+// tank] (≈ 5σ of two channels' default noise) before it counts as impossible.
+inline constexpr double kHeadMarginPa = 533.3;  // 4 mmHg
+// The liquid balance allows the estimate's own uncertainty times this.
+inline constexpr double kLiquidBalanceSigmas = 4.0;
 
 struct SupervisorState {
   std::uint16_t latched = 0;
@@ -50,6 +58,8 @@ struct SupervisorState {
   std::array<std::uint32_t, layout::kPressureChannelCount> rejected_total{};
   std::uint16_t disagreement_run = 0;  // consecutive samples in model disagreement
   std::uint16_t parameter_bound_run = 0;  // consecutive samples with a path conductance scale on a bound
+  std::array<std::uint16_t, model::kLiquidTankCount> head_run{};  // consecutive samples with an impossible head
+  std::uint8_t implausible_head_mask = 0;  // tanks whose head latched sensor_implausible (bit t: tank t)
 };
 
 // A path resistance estimate held on its bound for this long (1 s at 1 kHz)
@@ -70,7 +80,16 @@ struct SupervisorInputs {
   bool model_disagreement = false;
   bool parameters_at_bound = false;  // a path conductance scale on a bound (estimation/ekf.hpp)
   bool estimator_healthy = true;
+  bool estimating = true;  // false while calibrating: no estimate to judge, only the readings
   T lv_volume_estimate_m3{};
+  // The liquid balance: the estimate's total liquid and its σ against the
+  // stated fill (0: not stated, not checked). A transducer that is off moves
+  // one tank's estimate, and with it the total (docs/control.md §9).
+  T total_liquid_estimate_m3{};
+  T total_liquid_sigma_m3{};
+  T stated_fill_m3{};
+  // Each tank's largest possible head, k_t·V_T (Pa).
+  std::array<T, model::kLiquidTankCount> full_head_pa{};
 };
 
 // A run of consecutive steps with `condition`, saturating at its type's top.
@@ -85,6 +104,7 @@ inline void restart_runs(SupervisorState& s) {
   s.rejected_run = {};
   s.disagreement_run = 0;
   s.parameter_bound_run = 0;
+  s.head_run = {};
 }
 
 // Conditions present now (not latched).
@@ -112,6 +132,22 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
       }
     }
   }
+  // While calibrating, the procedure judges the readings itself (and names
+  // the channel); only overpressure and missing channels are watched.
+  if (!in.estimating) return now;
+  // Gas and bottom of one tank: the head between them is hydrostatic, so it
+  // lies within [0, full tank] whatever the bench does; outside, one of the
+  // two transducers is wrong.
+  for (int t = 0; t < model::kLiquidTankCount; ++t) {
+    const int gas = model::tank_gas_index(t), bottom = model::tank_liquid_index(t);
+    const bool both = ((in.usable_mask >> gas) & 1u) && ((in.usable_mask >> bottom) & 1u);
+    const T head = in.measured_gauge_pa[bottom] - in.measured_gauge_pa[gas];
+    count_run(s.head_run[t], both && !(head >= -T(kHeadMarginPa) && head <= in.full_head_pa[t] + T(kHeadMarginPa)));
+    if (s.head_run[t] > limits.max_rejected_steps) {
+      now |= faults::kSensorImplausible;
+      s.implausible_head_mask = static_cast<std::uint8_t>(s.implausible_head_mask | (1u << t));
+    }
+  }
   count_run(s.disagreement_run, in.model_disagreement);
   if (s.disagreement_run > limits.max_rejected_steps) now |= faults::kSensorImplausible;
   count_run(s.parameter_bound_run, in.parameters_at_bound);
@@ -119,6 +155,11 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
   if (!in.estimator_healthy) now |= faults::kEstimatorDiverged;
   const T v = in.lv_volume_estimate_m3;
   if (!(v >= limits.min_lv_volume_m3 && v <= limits.max_lv_volume_m3)) now |= faults::kVolumeOutOfRange;
+  if (in.stated_fill_m3 > T(0)) {
+    const T error = in.total_liquid_estimate_m3 - in.stated_fill_m3;
+    const T allowed = limits.max_fill_error_m3 + T(kLiquidBalanceSigmas) * in.total_liquid_sigma_m3;
+    if (!(error <= allowed && -error <= allowed)) now |= faults::kLiquidImbalance;
+  }
   return now;
 }
 

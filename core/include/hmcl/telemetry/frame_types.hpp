@@ -227,6 +227,34 @@ struct ConfigAck {
   }
 };
 
+// Once, when a transducer calibration ends (docs/control.md §9): how it
+// ended and, if it succeeded, what it found — the lines it put in the
+// configuration are P_true = (P_read − offset) / (1 + span_error).
+struct CalibrationReport {
+  static constexpr MessageType kType = MessageType::calibration_report;
+  static constexpr const char* kName = "CalibrationReport";
+  static constexpr std::size_t kPayloadSize = 49;
+  // span_error_e5 is the span error in units of 1e-5, saturated at ±32767.
+  static constexpr float kSpanErrorUnit = 1.0e-5f;
+
+  std::uint8_t succeeded = 0;
+  std::uint8_t failure = 0;    // calibration::Failure
+  std::uint8_t channel = 0xFF;  // the channel the failure names (0xFF: none)
+  float failure_value = 0.0f;  // what was measured there (Pa, a span error, or missing samples)
+  std::array<float, layout::kPressureChannelCount> offset_pa{};  // each channel's reading at zero gauge
+  std::array<std::int16_t, layout::kPressureChannelCount> span_error_e5{};
+
+  template <class Self, class Visitor>
+  static constexpr void visit_fields(Self& self, Visitor& visit) {
+    visit(self.succeeded);
+    visit(self.failure);
+    visit(self.channel);
+    visit(self.failure_value);
+    visit(self.offset_pa);
+    visit(self.span_error_e5);
+  }
+};
+
 static_assert(ConfigChunk::kPayloadSize <= ValveCommand::kPayloadSize,
               "ConfigChunk must not raise the largest frame (receive buffers, frame_too_long)");
 

@@ -79,6 +79,9 @@ control::ControlConfig<T> control_config(const Scenario& s) {
   c.reference.v_max_m3 = T(ml_to_m3(s.v_ref_max_ml));
   c.reference.v_min_m3 = T(ml_to_m3(s.v_ref_min_ml));
   c.p1_ref_gauge_pa = T(mmhg_to_pa(s.p1_ref_mmhg));
+  // The user states the fill they poured (give or take calibration.fill_error_ml).
+  c.calibration.total_fill_m3 = T(ml_to_m3(s.initial.lv_liquid_ml + s.initial.ao_liquid_ml + s.initial.la_liquid_ml +
+                                           s.calibration.fill_error_ml));
 
   return c;
 }

@@ -58,6 +58,24 @@ inline SupervisorChannels supervisor_channels(const safety::SupervisorState& sup
   return channels;
 }
 
+// A core's calibration report in double.
+template <typename T>
+calibration::CalibrationReport<double> report_in_double(const calibration::CalibrationReport<T>& r) {
+  calibration::CalibrationReport<double> d;
+  d.phase = r.phase;
+  d.failure = r.failure;
+  d.channel = r.channel;
+  d.failure_value = double(r.failure_value);
+  for (int i = 0; i < layout::kPressureChannelCount; ++i) {
+    d.offset_pa[i] = double(r.offset_pa[i]);
+    d.span_error[i] = double(r.span_error[i]);
+  }
+  d.hold_gauge_pa = double(r.hold_gauge_pa);
+  d.head_pa = double(r.head_pa);
+  d.periods = r.periods;
+  return d;
+}
+
 // What a core knew after its step, into a DriveStep whose valve outputs and
 // `status` are already set (the host core's own, or a target's mirrored).
 template <typename T>
@@ -90,6 +108,9 @@ class Drive {
   }
   // What the run saw of a target on a link; none for a drive on the host.
   virtual const LockstepReport* target_report() const { return nullptr; }
+  // The last transducer calibration (docs/control.md §9); none for a drive
+  // without a controller or before any.
+  virtual std::optional<calibration::CalibrationReport<double>> calibration_report() const { return std::nullopt; }
 };
 
 // A periodic g2/g3 schedule at the heart rate (systole: fill the LV cushion

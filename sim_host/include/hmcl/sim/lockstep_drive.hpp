@@ -72,8 +72,13 @@ class LockstepDrive final : public Drive {
   // awaited; the mirror takes it too. Returns the target's answer.
   telemetry::CommandResult command(telemetry::CommandCode code, float value) override;
   const LockstepReport* target_report() const override { return &report_; }
+  // The target's last calibration: the mirror's report when there is a
+  // mirror (the target's frame equals it bit for bit, or the run says it
+  // differs), else what the target's CalibrationReport frame says.
+  std::optional<calibration::CalibrationReport<double>> calibration_report() const override;
 
  private:
+  void compare_calibration_with_mirror(long k);
   void wait_for_hello();
   void upload_configuration();
   void start_run(long period_index);
@@ -95,6 +100,9 @@ class LockstepDrive final : public Drive {
   std::uint16_t blob_crc_ = 0;
   control::ControlConfig<float> mirror_config_{};
   control::ControlState<float> mirror_state_{};
+  std::optional<telemetry::CalibrationReport> target_calibration_;    // the last the target sent
+  std::optional<telemetry::CalibrationReport> expected_calibration_;  // the mirror's, when it ended
+  bool target_was_calibrating_ = false;  // the last ValveCommand's status said calibrating
   telemetry::StreamDecoder decoder_{};
   std::vector<std::uint8_t> pending_wire_;  // bytes of the frame being received, for the log
   std::vector<std::uint8_t> unread_;        // received but not yet decoded

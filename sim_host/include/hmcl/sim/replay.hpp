@@ -36,6 +36,7 @@ struct ReplayReport {
   std::uint64_t mismatches = 0;
   std::string first_mismatch;        // names the period, sequence, byte offset and fields
   std::uint64_t fault_records = 0;
+  std::uint64_t calibration_reports = 0;  // compared with the replayed core's (a difference is a mismatch)
   std::uint32_t step_cycles_median = 0, step_cycles_max = 0;  // as the target measured them (0 for host logs)
   double wall_time_s = 0.0;
 

@@ -27,6 +27,17 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The transducer calibration before the run failed (calibration.run): the
+// run did not start, and the controller kept its configuration.
+class CalibrationFailed : public RunError {
+ public:
+  explicit CalibrationFailed(const calibration::CalibrationReport<double>& report);
+  const calibration::CalibrationReport<double>& report() const { return report_; }
+
+ private:
+  calibration::CalibrationReport<double> report_;
+};
+
 // Runs the scenario's main run. Throws RunError (with the time and the
 // reason) if the plant cannot be integrated; rows recorded so far are kept in
 // "<csv>.partial" (the caller's file, too).

@@ -7,10 +7,12 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "hmcl/calibration/sensor_calibration_procedure.hpp"
 #include "hmcl/model/bench_state.hpp"
 
 namespace hmcl::sim {
@@ -76,6 +78,11 @@ struct RunSummary {
   // the gas line), per tank in the order LV, AO, LA; the first one's time.
   std::array<long, 3> tank_dry_periods{}, tank_full_periods{};
   double first_bench_event_s = kNotMeasured;
+  // The true V_LV's range over the periods the controller drove the valves
+  // (status running): what the safety limits on its estimate must keep in.
+  double v_lv_min_under_control_ml = kNotMeasured, v_lv_max_under_control_ml = kNotMeasured;
+  // The transducer calibration before the run (calibration.run).
+  std::optional<calibration::CalibrationReport<double>> calibration;
   double sim_time_s = 0, wall_time_s = 0, real_time_factor = 0;
   long plant_steps = 0, plant_rhs_evaluations = 0;
   std::vector<RunSummary> sweep;
@@ -88,6 +95,11 @@ struct RunSummary {
   // With a sweep, `fault_code` is that of every run: the main run's and the sweep's.
   nlohmann::json to_json() const;
 };
+
+// A calibration's failure and the channel it names ("leak on p_lv_gas"),
+// and the whole report as the summary writes it (docs/formats.md).
+std::string calibration_failure_text(const calibration::CalibrationReport<double>& report);
+nlohmann::json calibration_json(const calibration::CalibrationReport<double>& report);
 
 // Streams per-period samples, beat by beat, and reduces the last complete
 // beats into a RunSummary.

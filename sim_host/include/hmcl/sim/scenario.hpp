@@ -41,7 +41,9 @@ struct InitialConditions {
 
 struct SensorSettings {
   double noise_mmhg = 0.0;
-  std::array<double, 7> bias_mmhg{};
+  std::array<double, 7> bias_mmhg{};           // offset
+  std::array<double, 7> span_error_percent{};  // gain error: reads (1 + this/100) × the gauge pressure
+  std::array<double, 7> drift_mmhg_per_min{};  // the offset moves this much per minute from switch-on
   std::array<bool, 7> enabled{};
   int adc_bits = 12;
   double range_min_mmhg = 0.0;
@@ -73,6 +75,16 @@ struct ValveSettings {
 struct PlantMismatch {
   double r_ao_factor = 1.0, r_sys_factor = 1.0, r_mitral_factor = 1.0;
   double valve_map_error_percent = 0.0;
+  // Each gas valve passes this much even when shut (a worn seat: a leak).
+  std::array<double, 7> valve_leak_kg_per_pa_s{};
+};
+
+// The transducer calibration before the run (docs/control.md §9): on the
+// simulated bench at rest, through the controller's calibrate command.
+struct CalibrationRun {
+  bool run = false;
+  // The user states the fill this far from the truth (calibration.total_fill_m3).
+  double fill_error_ml = 0.0;
 };
 
 // Something that happens during a run at a given time: a plant resistance
@@ -80,9 +92,11 @@ struct PlantMismatch {
 // arrives as it would over the serial link.
 struct ScenarioEvent {
   double t_s = 0.0;
-  enum class Kind { set_resistance, set_sensor_bias, command } kind = Kind::command;
+  enum class Kind { set_resistance, set_sensor_bias, set_sensor_drift, command } kind = Kind::command;
   std::string resistance_key;  // r_ao_dyn_s_cm5, r_sys_dyn_s_cm5 or r_mitral_dyn_s_cm5
-  int sensor_channel = 0;      // set_sensor_bias: sensors.bias_mmhg[channel] becomes value
+  // set_sensor_bias: sensors.bias_mmhg[channel] becomes value; set_sensor_drift:
+  // sensors.drift_mmhg_per_min[channel] does, from then on
+  int sensor_channel = 0;
   control::CommandCode command_code = control::CommandCode::start;
   double value = 0.0;
   std::string name;            // "events[i]", for messages
@@ -108,6 +122,7 @@ struct Scenario {
   model::GasConductances<double> g_max = model::GasConductances<double>::Zero();
   PlantOptions plant;
   PlantMismatch plant_mismatch;
+  CalibrationRun calibration;
   SensorSettings sensors;
   OpenLoopSettings open_loop;
   CoreScalar core_scalar = CoreScalar::float64;
@@ -121,6 +136,9 @@ struct Scenario {
   nlohmann::json document;  // the merged, validated document
 
   model::BenchState<double> initial_state() const;
+  // The bench at rest before a run (the transducer calibration's start):
+  // every gas space at atmospheric pressure, the initial liquid at one head.
+  model::BenchState<double> rest_state() const;
   // The bench as built: the configured one with the plant's resistance factors.
   model::BenchParameters<double> plant_bench() const;
   // Control periods in the run: t = k·control_period_s for k < period_count().
