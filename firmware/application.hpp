@@ -9,7 +9,8 @@
 //   4. queue this tick's frames (ValveCommand every tick, Telemetry every
 //      telemetry_divider ticks, plus pending Hello / FaultRecord / acks) as
 //      one batch; never waits: a busy link drops the batch and counts it
-//   5. decode received bytes and act on Command and ConfigChunk frames
+//   5. decode received bytes and act on Command and ConfigChunk frames,
+//      pausing (flow control) while a reply could not be queued
 //   6. feed the watchdog, but only if no tick arrived while 1-5 ran
 //      (otherwise: overrun, counted and flagged in the status word)
 //
@@ -90,7 +91,9 @@ struct ApplicationCounters {
   std::uint32_t missed_ticks = 0;    // ticks that passed with no iteration at all
   std::uint32_t stale_samples = 0;   // no new scan since the previous tick
   std::uint32_t batches_sent = 0;
-  std::uint32_t frames_dropped = 0;  // ValveCommand/Telemetry frames lost to a busy link
+  std::uint32_t frames_dropped = 0;  // ValveCommand/Telemetry frames lost to a busy link (the two below)
+  std::uint32_t valve_commands_dropped = 0;
+  std::uint32_t telemetry_dropped = 0;
   std::uint32_t acks_dropped = 0;    // acks lost because the ack queue was full
   std::uint32_t commands_received = 0;
   std::uint32_t unexpected_messages = 0;  // intact frames of a type the target does not take
@@ -249,6 +252,7 @@ class Application {
     const telemetry::Telemetry telemetry_frame =
         telemetry_due ? telemetry_message(sample, valve_frame.status) : telemetry::Telemetry{};
     if (telemetry_due) period.telemetry = &telemetry_frame;
+    if (telemetry_due) frames_.queue_link_status();  // the link's counters go with every Telemetry
     if (send(period) && telemetry_due) telemetry_.frame_sent();
   }
 
@@ -325,13 +329,31 @@ class Application {
 
   // One batch to the link; returns whether the link took it.
   bool send(const OutgoingFrames::PeriodFrames& period) {
-    const auto result = frames_.send(hw_.link, period, [this] { return hello_message(); });
+    const auto result = frames_.send(hw_.link, period, [this] { return hello_message(); },
+                                     [this] { return link_status_message(); });
     if (result.sent) {
       ++counters_.batches_sent;
       sticky_status_ = static_cast<std::uint16_t>(sticky_status_ & ~telemetry::status_bits::kOverrun);
     }
-    counters_.frames_dropped += result.frames_dropped;
+    counters_.valve_commands_dropped += result.valve_commands_dropped;
+    counters_.telemetry_dropped += result.telemetry_dropped;
+    counters_.frames_dropped += result.valve_commands_dropped + result.telemetry_dropped;
     return result.sent;
+  }
+
+  telemetry::LinkStatus link_status_message() const {
+    telemetry::LinkStatus status{};
+    status.valve_commands_dropped = counters_.valve_commands_dropped;
+    status.telemetry_dropped = counters_.telemetry_dropped;
+    status.command_acks_dropped = counters_.acks_dropped;
+    status.config_acks_dropped = counters_.config_acks_dropped;
+    status.receive_bytes_lost = hw_.link.receive_overruns();
+    status.frames_received = decoder_.counters().good_frames;
+    status.frame_errors = decoder_.counters().total_errors();
+    status.commands_received = counters_.commands_received;
+    status.samples_received = counters_.samples_received;
+    status.config_chunks_received = counters_.config_chunks_received;
+    return status;
   }
 
   telemetry::Hello hello_message() const {
@@ -342,15 +364,35 @@ class Application {
     return hello;
   }
 
+  // Flow control: a frame's last byte (its delimiter) is decoded only when
+  // its reply can be queued, i.e. the CommandAck queue has room, no
+  // ConfigAck is waiting, and (in lockstep, where a reply goes out at once)
+  // the link can take a whole batch. Until then the bytes wait here and in
+  // the link's receive buffer, and a link that can hold its sender back
+  // (the QEMU board's UART) does so; one that cannot counts the bytes it
+  // loses (receive_overruns). So no reply is ever dropped for want of room.
+  bool can_take_a_frame() const {
+    if (frames_.command_ack_queue_full() || frames_.config_ack_pending()) return false;
+    if constexpr (hal::ReportsTransmitRoom<Link>) {
+      if (config_.lockstep && hw_.link.transmit_room() < kMaxBatchSize) return false;
+    }
+    return true;
+  }
+
   void handle_received_bytes() {
-    std::array<std::uint8_t, 64> chunk{};
     std::size_t budget = kMaxReceiveBytesPerTick;
     while (budget > 0) {
-      const std::size_t n = hw_.link.receive(std::span<std::uint8_t>{chunk}.first(std::min(budget, chunk.size())));
-      if (n == 0) break;
-      budget -= n;
-      for (std::size_t i = 0; i < n; ++i) {
-        const telemetry::StreamEvent event = decoder_.push(chunk[i]);
+      if (received_next_ == received_end_) {
+        received_next_ = 0;
+        received_end_ = hw_.link.receive(std::span<std::uint8_t>{received_}.first(std::min(budget, received_.size())));
+        if (received_end_ == 0) break;
+      }
+      for (; received_next_ < received_end_ && budget > 0; ++received_next_, --budget) {
+        if (received_[received_next_] == telemetry::kFrameDelimiter && !can_take_a_frame()) {
+          counters_.receive_overruns = hw_.link.receive_overruns();
+          return;
+        }
+        const telemetry::StreamEvent event = decoder_.push(received_[received_next_]);
         if (!event.has_message()) continue;
         const telemetry::Message& message = decoder_.message();
         if (const auto* command = message.template get_if<telemetry::Command>()) {
@@ -363,6 +405,8 @@ class Application {
         } else {
           ++counters_.unexpected_messages;
         }
+        // In lockstep a reply goes out now: the host may be waiting for it.
+        if (config_.lockstep && frames_.reliable_frames_pending()) (void)send(OutgoingFrames::PeriodFrames{});
       }
     }
     counters_.receive_overruns = hw_.link.receive_overruns();
@@ -384,6 +428,9 @@ class Application {
       ack.value = reply.value_in_effect;
     }
     if (frames_.queue_command_ack(ack)) ++counters_.acks_dropped;
+    // A ping's ack is followed by the link's counters: how a host that paces
+    // itself (lockstep: no Telemetry) reads them.
+    if (command.command == telemetry::CommandCode::ping) frames_.queue_link_status();
   }
 
   void handle_config_chunk(const telemetry::ConfigChunk& chunk) {
@@ -422,6 +469,10 @@ class Application {
   TelemetryReport telemetry_{};
   [[no_unique_address]] ConfigUploadFor<Ctl> upload_{};
   telemetry::StreamDecoder decoder_{};
+  // Received bytes taken from the link but not yet decoded (flow control).
+  std::array<std::uint8_t, 64> received_{};
+  std::size_t received_next_ = 0;
+  std::size_t received_end_ = 0;
   ApplicationCounters counters_{};
 };
 

@@ -85,5 +85,18 @@ foreach(failure IN ITEMS qemu_missing image_missing no_hello exits_before_hello 
   set_tests_properties(qemu_lockstep_fails_clearly_when_${failure} PROPERTIES TIMEOUT 300)
 endforeach()
 
+# Floods of frames sent back to back (docs/formats.md, "Flow control and
+# accounting"): every reply delivered or counted, no step lost, sequence gaps
+# equal to the counted drops. 600 frames is the issue's flood; 10 000 the
+# longer one.
+find_package(Threads REQUIRED)
+add_executable(hmcl-link-flood link_flood.cpp)
+target_link_libraries(hmcl-link-flood PRIVATE hmcl::sim hmcl::core Threads::Threads)
+foreach(frames IN ITEMS 600 10000)
+  add_test(NAME qemu_link_flood_${frames}_frames
+    COMMAND ${run_test} --qemu ${hmcl_qemu_firmware} -- $<TARGET_FILE:hmcl-link-flood> ${hmcl_qemu_firmware} ${frames})
+  set_tests_properties(qemu_link_flood_${frames}_frames PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
+endforeach()
+
 get_property(hmcl_qemu_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${hmcl_qemu_tests} PROPERTIES LABELS qemu)

@@ -156,10 +156,26 @@ template <> inline ConfigAck random_message<ConfigAck>(TestRng& rng) {
   return m;
 }
 
+template <> inline LinkStatus random_message<LinkStatus>(TestRng& rng) {
+  LinkStatus m;
+  m.valve_commands_dropped = rng.u32();
+  m.telemetry_dropped = rng.u32();
+  m.command_acks_dropped = rng.u32();
+  m.config_acks_dropped = rng.u32();
+  m.receive_bytes_lost = rng.u32();
+  m.frames_received = rng.u32();
+  m.frame_errors = rng.u32();
+  m.commands_received = rng.u32();
+  m.samples_received = rng.u32();
+  m.config_chunks_received = rng.u32();
+  return m;
+}
+
 // A random message of a random type, as a Message.
 inline Message random_any_message(TestRng& rng) {
   const std::uint32_t sequence = rng.u32();
-  switch (rng.below(9)) {
+  switch (rng.below(10)) {
+    case 8: return Message::from(random_message<LinkStatus>(rng), sequence);
     case 6: return Message::from(random_message<ConfigChunk>(rng), sequence);
     case 7: return Message::from(random_message<ConfigAck>(rng), sequence);
     case 0: return Message::from(random_message<SensorSample>(rng), sequence);
@@ -251,6 +267,19 @@ inline ::testing::AssertionResult identical(const ConfigAck& a, const ConfigAck&
   HMCL_SAME(index, a.index == b.index);
   HMCL_SAME(next_offset, a.next_offset == b.next_offset);
   HMCL_SAME(config_crc, a.config_crc == b.config_crc);
+  return ::testing::AssertionSuccess();
+}
+inline ::testing::AssertionResult identical(const LinkStatus& a, const LinkStatus& b) {
+  HMCL_SAME(valve_commands_dropped, a.valve_commands_dropped == b.valve_commands_dropped);
+  HMCL_SAME(telemetry_dropped, a.telemetry_dropped == b.telemetry_dropped);
+  HMCL_SAME(command_acks_dropped, a.command_acks_dropped == b.command_acks_dropped);
+  HMCL_SAME(config_acks_dropped, a.config_acks_dropped == b.config_acks_dropped);
+  HMCL_SAME(receive_bytes_lost, a.receive_bytes_lost == b.receive_bytes_lost);
+  HMCL_SAME(frames_received, a.frames_received == b.frames_received);
+  HMCL_SAME(frame_errors, a.frame_errors == b.frame_errors);
+  HMCL_SAME(commands_received, a.commands_received == b.commands_received);
+  HMCL_SAME(samples_received, a.samples_received == b.samples_received);
+  HMCL_SAME(config_chunks_received, a.config_chunks_received == b.config_chunks_received);
   return ::testing::AssertionSuccess();
 }
 #undef HMCL_SAME

@@ -56,7 +56,10 @@ TEST(Frames, SizesMatchTheSpecification) {
   EXPECT_EQ(payload_size(static_cast<MessageType>(0x00)), 0u);
   EXPECT_EQ(payload_size(MessageType::config_chunk), 50u);
   EXPECT_EQ(payload_size(MessageType::config_ack), 8u);
-  EXPECT_EQ(payload_size(static_cast<MessageType>(0x0A)), 0u);
+  EXPECT_EQ(LinkStatus::kPayloadSize, 10u * 4);
+  EXPECT_EQ(kFrameSizeOf<LinkStatus>, 50u);
+  EXPECT_EQ(payload_size(MessageType::link_status), 40u);
+  EXPECT_EQ(payload_size(static_cast<MessageType>(0x0B)), 0u);
 }
 
 // ---- the frame list ------------------------------------------------------------
@@ -74,6 +77,7 @@ const char* specified_name(MessageType type) {
     case MessageType::hello: return "Hello";
     case MessageType::config_chunk: return "ConfigChunk";
     case MessageType::config_ack: return "ConfigAck";
+    case MessageType::link_status: return "LinkStatus";
   }
   return nullptr;
 }
@@ -89,7 +93,7 @@ TEST(FrameList, HasAMessageForEveryMessageTypeAndNoOther) {
     EXPECT_STREQ(to_string(type), name);
   }
   EXPECT_EQ(AllFrames::kCount, specified);
-  EXPECT_STREQ(to_string(static_cast<MessageType>(0x0A)), "unknown message type");
+  EXPECT_STREQ(to_string(static_cast<MessageType>(0x0B)), "unknown message type");
 }
 
 // ---- round trips of every type -----------------------------------------------
@@ -379,7 +383,7 @@ TEST(Frames, WrongVersionIsUnsupportedVersion) {
 }
 
 TEST(Frames, UnknownTypeIsUnknownType) {
-  for (const std::uint8_t type : std::array<std::uint8_t, 4>{0x00, 0x0A, 0x7F, 0xFF}) {
+  for (const std::uint8_t type : std::array<std::uint8_t, 4>{0x00, 0x0B, 0x7F, 0xFF}) {
     const DecodeResult r = decode(test::seal(with_payload(test::header(kProtocolVersion, type, 5), 5)));
     EXPECT_EQ(r.error, FrameError::unknown_type) << "type " << int(type);
     EXPECT_EQ(static_cast<std::uint8_t>(r.message.type), type);
@@ -388,7 +392,7 @@ TEST(Frames, UnknownTypeIsUnknownType) {
 
 TEST(Frames, WrongPayloadLengthIsBadLengthForType) {
   std::size_t checked = 0;
-  for (std::uint8_t type = 0x01; type <= 0x09; ++type) {
+  for (std::uint8_t type = 0x01; type <= 0x0A; ++type) {
     const std::size_t right = payload_size(static_cast<MessageType>(type));
     EXPECT_TRUE(decode(test::seal(with_payload(test::header(kProtocolVersion, type, 1), right))).ok()) << "type " << int(type);
     for (const std::size_t wrong : {std::size_t{0}, right - 1, right + 1, kMaxPayloadSize, std::size_t{1}}) {

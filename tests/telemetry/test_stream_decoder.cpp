@@ -124,7 +124,7 @@ TEST(StreamDecoder, RejectedIntactFramesDoNotDisturbTheNext) {
   Bytes v_next = test::header(next_version, 0x04, 1);
   v_next.insert(v_next.end(), 5, 0x01);
   append(stream, test::seal(v_next));
-  Bytes unknown = test::header(kProtocolVersion, 0x0A, 2);
+  Bytes unknown = test::header(kProtocolVersion, 0x0B, 2);
   unknown.insert(unknown.end(), 5, 0x01);
   append(stream, test::seal(unknown));
   Bytes short_command = test::header(kProtocolVersion, 0x04, 3);

@@ -37,7 +37,7 @@ struct FrameList {
 };
 
 using AllFrames = FrameList<SensorSample, ValveCommand, Telemetry, Command, CommandAck, FaultRecord, Hello,
-                            ConfigChunk, ConfigAck>;
+                            ConfigChunk, ConfigAck, LinkStatus>;
 
 template <class M>
 concept WireMessage = AllFrames::kContains<M>;

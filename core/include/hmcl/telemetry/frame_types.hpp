@@ -227,6 +227,40 @@ struct ConfigAck {
   }
 };
 
+// The target's link accounting (docs/formats.md, "Flow control and
+// accounting"): what it dropped, why, and what it received. Cumulative
+// since boot and wrapping at 2^32, so a lost LinkStatus loses nothing.
+struct LinkStatus {
+  static constexpr MessageType kType = MessageType::link_status;
+  static constexpr const char* kName = "LinkStatus";
+  static constexpr std::size_t kPayloadSize = 40;
+
+  std::uint32_t valve_commands_dropped = 0;  // ValveCommands the link could not take
+  std::uint32_t telemetry_dropped = 0;       // Telemetry frames the link could not take
+  std::uint32_t command_acks_dropped = 0;    // CommandAcks pushed out of a full ack queue
+  std::uint32_t config_acks_dropped = 0;     // ConfigAcks replaced before they were sent
+  std::uint32_t receive_bytes_lost = 0;      // bytes the receiver lost before decoding (overrun)
+  std::uint32_t frames_received = 0;         // intact frames decoded
+  std::uint32_t frame_errors = 0;            // received frames that failed to decode (any FrameError)
+  std::uint32_t commands_received = 0;
+  std::uint32_t samples_received = 0;        // SensorSamples run as periods (lockstep)
+  std::uint32_t config_chunks_received = 0;
+
+  template <class Self, class Visitor>
+  static constexpr void visit_fields(Self& self, Visitor& visit) {
+    visit(self.valve_commands_dropped);
+    visit(self.telemetry_dropped);
+    visit(self.command_acks_dropped);
+    visit(self.config_acks_dropped);
+    visit(self.receive_bytes_lost);
+    visit(self.frames_received);
+    visit(self.frame_errors);
+    visit(self.commands_received);
+    visit(self.samples_received);
+    visit(self.config_chunks_received);
+  }
+};
+
 static_assert(ConfigChunk::kPayloadSize <= ValveCommand::kPayloadSize,
               "ConfigChunk must not raise the largest frame (receive buffers, frame_too_long)");
 

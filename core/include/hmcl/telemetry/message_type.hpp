@@ -21,6 +21,7 @@ enum class MessageType : std::uint8_t {
   hello = 0x07,          // target -> host, at boot
   config_chunk = 0x08,   // host -> target, a piece of a configuration blob
   config_ack = 0x09,     // target -> host, one per ConfigChunk
+  link_status = 0x0A,    // target -> host, with each Telemetry and after each ping's ack
 };
 
 }  // namespace hmcl::telemetry

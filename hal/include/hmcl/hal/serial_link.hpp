@@ -21,4 +21,12 @@ concept SerialLink = requires(T& link, std::span<const std::uint8_t> frame,
   { link.receive_overruns() } -> std::same_as<std::uint32_t>;
 };
 
+// Optional: transmit_room(), the bytes try_send() would take now. A link
+// that says so lets a lockstep application stop reading requests while it
+// could not send their replies (firmware/application.hpp, flow control).
+template <typename T>
+concept ReportsTransmitRoom = SerialLink<T> && requires(const T& link) {
+  { link.transmit_room() } -> std::same_as<std::size_t>;
+};
+
 }  // namespace hmcl::hal

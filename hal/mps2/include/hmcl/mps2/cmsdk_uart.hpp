@@ -14,6 +14,12 @@
 // the next byte from its character device only once DATA has been read, and
 // sends a written byte at once (no baud timing), raising the TX interrupt
 // when the buffer empties again.
+//
+// Flow control: when the receive ring is full the RX handler leaves the byte
+// in DATA and masks its interrupt; receive() takes it once there is room.
+// The UART then holds its sender back (under QEMU the host's writes wait in
+// the pipe), so a host that sends faster than the firmware decodes loses
+// nothing. A byte the UART itself overran is still counted.
 #pragma once
 
 #include <atomic>
@@ -92,8 +98,13 @@ class CmsdkUartLink {
     kick_transmitter();
     return true;
   }
-  std::size_t receive(std::span<std::uint8_t> buffer) { return rx_.pop(buffer); }
+  std::size_t receive(std::span<std::uint8_t> buffer) {
+    const std::size_t n = rx_.pop(buffer);
+    if (rx_paused_.load(std::memory_order_acquire) && n > 0) resume_receiving();
+    return n;
+  }
   std::uint32_t receive_overruns() const { return rx_overruns_.load(std::memory_order_relaxed); }
+  std::size_t transmit_room() const { return TxCapacity - tx_.size(); }
 
   bool receive_pending() const { return rx_.size() != 0; }
   bool transmit_idle() const { return tx_.size() == 0 && !Uart::STATE::any(uart_state::tx_full); }
@@ -101,10 +112,7 @@ class CmsdkUartLink {
   // Call from the RX interrupt handler.
   void on_receive_interrupt() {
     Uart::INTSTATUS::write(uart_intstatus::rx);
-    while (Uart::STATE::any(uart_state::rx_full)) {
-      const auto byte = static_cast<std::uint8_t>(Uart::DATA::read());
-      if (!rx_.push(byte)) rx_overruns_.fetch_add(1, std::memory_order_relaxed);
-    }
+    move_received_bytes();
   }
   // Call from the TX interrupt handler: the buffer emptied, send the next byte.
   void on_transmit_interrupt() {
@@ -130,6 +138,30 @@ class CmsdkUartLink {
     send_next_byte();
     stm32f7::cpu::enable_interrupts();
   }
+  // Moves bytes from DATA into the ring until either is empty; with the ring
+  // full the byte stays in DATA and the RX interrupt is masked (flow control,
+  // above). Runs in the RX handler, or with interrupts off.
+  void move_received_bytes() {
+    while (Uart::STATE::any(uart_state::rx_full)) {
+      if (rx_.size() == RxCapacity) {
+        Uart::CTRL::clear(uart_ctrl::rx_interrupt);
+        rx_paused_.store(true, std::memory_order_release);
+        return;
+      }
+      (void)rx_.push(static_cast<std::uint8_t>(Uart::DATA::read()));
+    }
+  }
+  // The RX interrupt is unmasked before the held bytes are moved, so a byte
+  // arriving after the move raises it again (its handler finds DATA empty
+  // or takes the byte), and none is left in DATA unnoticed.
+  void resume_receiving() {
+    stm32f7::cpu::disable_interrupts();
+    rx_paused_.store(false, std::memory_order_relaxed);
+    Uart::CTRL::set(uart_ctrl::rx_interrupt);
+    move_received_bytes();
+    stm32f7::cpu::enable_interrupts();
+  }
+
   // A byte is written only into an empty buffer; if one is still in flight,
   // its completion interrupt sends the next.
   void send_next_byte() {
@@ -141,6 +173,7 @@ class CmsdkUartLink {
   hal::SpscByteRing<RxCapacity> rx_;
   hal::SpscByteRing<TxCapacity> tx_;
   std::atomic<std::uint32_t> rx_overruns_{0};
+  std::atomic<bool> rx_paused_{false};
 };
 
 }  // namespace hmcl::mps2

@@ -203,10 +203,10 @@ inline constexpr std::uint8_t kAfUsart1 = 7;
 // A ValveCommand frame (60 bytes) every millisecond needs > 600 kbit/s.
 inline constexpr std::uint32_t kVcpBaud = 921'600;
 // USART DMA buffers: RX holds 5.5 ms of bytes at 921.6 kbit/s; TX holds one
-// tick's largest batch (firmware Application::kMaxBatchSize, 261 B; main.cpp
-// and tests/firmware check it fits).
+// tick's largest batch (firmware Application::kMaxBatchSize, 323 B with a
+// LinkStatus frame; main.cpp and tests/firmware check it fits).
 inline constexpr std::size_t kLinkRxCapacity = 512;
-inline constexpr std::size_t kLinkTxCapacity = 320;
+inline constexpr std::size_t kLinkTxCapacity = 352;
 inline constexpr std::uint32_t kUsart1KernelHz = kClockTree.pclk2_hz();  // DCKCFGR2.USART1SEL = PCLK2 (reset value)
 inline constexpr std::uint32_t kUsart1TxDmaChannel = 4;  // DMA2 stream 7 channel 4 (RM0385 Table 28)
 inline constexpr std::uint32_t kAdc3DmaChannel = 2;      // DMA2 stream 0 channel 2 (RM0385 Table 28)
