@@ -48,6 +48,7 @@
 #include <span>
 #include <utility>
 
+#include "firmware/config_store.hpp"
 #include "firmware/config_upload.hpp"
 #include "firmware/controller.hpp"
 #include "firmware/outgoing_frames.hpp"
@@ -104,6 +105,8 @@ struct ApplicationCounters {
   std::uint32_t configs_applied = 0;
   std::uint32_t configs_rejected = 0;      // complete blobs refused (invalid or not for this board)
   std::uint32_t config_acks_dropped = 0;   // a ConfigAck replaced before it was sent
+  std::uint32_t configs_persisted = 0;     // applied uploads written to a flash slot
+  std::uint32_t config_persist_failures = 0;  // ... whose write failed (the previous slot stays in effect at boot)
   std::uint32_t samples_received = 0;      // lockstep: SensorSample frames, i.e. periods run
 };
 
@@ -140,6 +143,10 @@ class Application {
     config_.config_status_bits = config_status_bits;
     if constexpr (kAcceptsConfigUploads) config_.calibration = Ctl::sensor_calibration(controller_config_);
   }
+
+  // Before begin(): where an applied upload is written so that it survives a
+  // reset (firmware/config_store.hpp). Without it uploads live in RAM only.
+  void persist_applied_configurations(const ConfigPersistence& persistence) { persistence_ = persistence; }
 
   // Safe state, controller reset, Hello queued. Call once before the tick starts.
   void begin() {
@@ -453,6 +460,9 @@ class Application {
     use_configuration(decoded, crc, static_cast<std::uint16_t>(status_bits));
     Ctl::reconfigure(state_, controller_config_);  // faults stay latched until clear_faults
     ++counters_.configs_applied;
+    if (persistence_.store == nullptr) return;
+    if (persistence_.store(persistence_.context, upload_.staged_blob())) ++counters_.configs_persisted;
+    else ++counters_.config_persist_failures;
   }
 
   Hardware hw_;
@@ -468,6 +478,7 @@ class Application {
   OutgoingFrames frames_{};
   TelemetryReport telemetry_{};
   [[no_unique_address]] ConfigUploadFor<Ctl> upload_{};
+  ConfigPersistence persistence_{};
   telemetry::StreamDecoder decoder_{};
   // Received bytes taken from the link but not yet decoded (flow control).
   std::array<std::uint8_t, 64> received_{};

@@ -71,6 +71,9 @@ class ConfigUpload {
     return answer(ConfigResult::applied);
   }
 
+  // The last complete blob; during apply(), the one being applied.
+  std::span<const std::uint8_t> staged_blob() const { return bytes_; }
+
  private:
   std::array<std::uint8_t, config::kBlobSize> bytes_{};
   std::size_t next_offset_ = 0;

@@ -1,9 +1,11 @@
 // Firmware entry: the STM32F746G-DISCO board, its drivers and the
 // application running the core's control step (CoreController<float>), wired
 // together. The configuration comes from the newer valid flash slot or, as
-// long as no slot is ever written, the built-in default blob
+// long as no slot was written, the built-in default blob
 // (default_config_blob.hpp, generated from the pv scenario); without any
 // valid configuration the board holds the safe state for good and says so.
+// An applied upload is written to the other slot (config_flash.hpp), so
+// the board boots with it next time.
 #include <cstdint>
 #include <span>
 
@@ -13,6 +15,7 @@
 #include "firmware/fault_record.hpp"
 #include "firmware/noinit_records.hpp"
 #include "hmcl/boards/stm32f746g_disco/board.hpp"
+#include "hmcl/boards/stm32f746g_disco/config_flash.hpp"
 #include "hmcl/boards/stm32f746g_disco/default_config_blob.hpp"
 #include "hmcl/boards/stm32f746g_disco/peripherals.hpp"
 #include "hmcl/boards/stm32f746g_disco/valve_outputs.hpp"
@@ -94,6 +97,8 @@ int main() {
   (void)fw::load_boot_configuration(g_app, std::span<const std::uint8_t>{__config_slot_a, hmcl::config::kSlotSize},
                                     std::span<const std::uint8_t>{__config_slot_b, hmcl::config::kSlotSize},
                                     board::kDefaultConfigBlob, board::kConfigConstraints);
+  static board::ConfigSlotFlash config_flash{__config_slot_a, __config_slot_b};
+  g_app.persist_applied_configurations({&board::store_configuration, &config_flash});
   g_app.begin();
   if (fw::g_fault_record.valid()) g_app.report_fault(fw::g_fault_record.to_message());
   if (cause.watchdog()) {

@@ -2,6 +2,7 @@
 // §4.3 (System control block), §4.6 (FPU: CPACR), §4.8 (cache maintenance).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "hmcl/stm32f7/cortex_m7.hpp"
@@ -26,6 +27,7 @@ struct Scb {
 
 struct CacheMaintenance {
   using ICIALLU = Register<base::cache_maintenance + 0x00>;  // invalidate all I-cache to PoU
+  using DCIMVAC = Register<base::cache_maintenance + 0x0C>;  // invalidate D-cache line by address to PoC
   using DCISW = Register<base::cache_maintenance + 0x10>;    // invalidate D-cache line by set/way
 };
 
@@ -99,6 +101,20 @@ inline void enable_data_cache() {
   }
   cpu::data_synchronization_barrier();
   Scb::CCR::set(scb_ccr::data_cache);
+  cpu::data_synchronization_barrier();
+  cpu::instruction_synchronization_barrier();
+}
+
+// Drops the D-cache's copies of [address, address + bytes), so the next
+// read sees memory as it is now: after the flash under them was erased or
+// programmed behind the cache (through the flash interface, not a store
+// the cache saw). Generic User Guide §4.8.5.
+inline void invalidate_data_cache(std::uintptr_t address, std::size_t bytes) {
+  constexpr std::uintptr_t kLine = std::uintptr_t{1} << kCacheLineShift;
+  cpu::data_synchronization_barrier();
+  for (std::uintptr_t line = address & ~(kLine - 1); line < address + bytes; line += kLine) {
+    CacheMaintenance::DCIMVAC::write(static_cast<std::uint32_t>(line));
+  }
   cpu::data_synchronization_barrier();
   cpu::instruction_synchronization_barrier();
 }
