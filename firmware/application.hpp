@@ -85,6 +85,9 @@ struct ApplicationConfig {
 // valid configuration. Bit 15: the supervisor's codes use the low bits
 // (safety::faults).
 inline constexpr std::uint16_t kNoValidConfigFaultCode = 1u << 15;
+// Fault code of a board whose watchdog did not take its timeout at start
+// (firmware/main.cpp): locked in the safe state like the one above.
+inline constexpr std::uint16_t kWatchdogStartFailedFaultCode = 1u << 14;
 
 struct ApplicationCounters {
   std::uint32_t iterations = 0;
@@ -170,7 +173,8 @@ class Application {
   // Telemetry frame carries `fault_code` with fault_latched and safe_state.
   // For a board without a valid configuration (kNoValidConfigFaultCode).
   void lock_in_safe_state(std::uint16_t fault_code) {
-    lockout_fault_code_ = fault_code == telemetry::kFaultCodeNone ? kNoValidConfigFaultCode : fault_code;
+    // Several reasons add up (no configuration and a watchdog that failed).
+    lockout_fault_code_ |= fault_code == telemetry::kFaultCodeNone ? kNoValidConfigFaultCode : fault_code;
     hw_.valves.enter_safe_state();
   }
   bool locked_in_safe_state() const { return lockout_fault_code_ != telemetry::kFaultCodeNone; }

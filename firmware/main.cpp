@@ -106,7 +106,11 @@ int main() {
     if (!fw::g_fault_record.valid()) g_app.report_fault(fw::watchdog_fault_message(boot_count));
   }
 
-  (void)board::start_watchdog();
+  // A watchdog whose timeout did not load (PVU/RVU never cleared) runs at
+  // an unknown timeout: the loop goes on (it feeds it every period, and a
+  // reset loop would hide the cause) but locked in the safe state, every
+  // frame saying why (fault code 0x4000, docs/formats.md).
+  if (!board::start_watchdog()) g_app.lock_in_safe_state(fw::kWatchdogStartFailedFaultCode);
   board::start_tick();
 
   bool record_cleared = false;

@@ -5,8 +5,13 @@
 //      The compiler may use FP registers for plain copies under the hard-float
 //      ABI, so this happens in assembly, before any compiled code runs.
 //   2. .data copied from flash, .bss zeroed (.noinit left alone).
-//   3. VTOR pointed at our table (it is at 0x08000000 already when booting
-//      from flash, but a bootloader may have moved it).
+//   3. VTOR pointed at our table. Needed: the F7 boots from the address in
+//      its BOOT_ADD0 option bytes, 0x0020_0000 from the factory (the
+//      flash's ITCM alias, RM0385 §2.4), and the core starts with VTOR at
+//      that boot address; the table is linked at its AXIM address
+//      0x0800_0000 (linker/stm32f746ng.ld), where the code runs, so the
+//      vector fetches take the same path as everything else. A bootloader
+//      that moved VTOR is undone by the same write.
 //   4. Caches. I-cache on. D-cache on: the stack, .data, .bss and every DMA
 //      buffer are in DTCM, which the Cortex-M7 never caches, so no buffer
 //      needs cache maintenance; the D-cache then only speeds up reads of

@@ -7,6 +7,7 @@
 namespace hmcl::stm32f7::cpu {
 
 inline void data_synchronization_barrier() { asm volatile("dsb 0xF" ::: "memory"); }
+inline void data_memory_barrier() { asm volatile("dmb 0xF" ::: "memory"); }
 inline void instruction_synchronization_barrier() { asm volatile("isb 0xF" ::: "memory"); }
 inline void wait_for_interrupt() { asm volatile("wfi" ::: "memory"); }
 inline void disable_interrupts() { asm volatile("cpsid i" ::: "memory"); }

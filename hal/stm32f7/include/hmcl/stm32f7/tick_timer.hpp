@@ -25,12 +25,19 @@ constexpr TickTimebase tick_timebase_for(std::uint32_t timer_clock_hz, std::uint
 
 template <std::uintptr_t TimerBase>
 struct TickTimer {
+  // The UG that loads PSC is an update event too: written before MMS routes
+  // updates to TRGO, it starts no ADC scan (one started now would convert
+  // inside the ADC's stabilisation time and might feed the first step),
+  // and UIF, which it may set, is cleared after it, so the first update
+  // seen is the counter's.
   static void configure(const TickTimebase& timebase) {
+    *timer_register(TimerBase, tim_offset::cr2) = 0;  // TRGO = reset (MMS 000) until the timebase is loaded
     *timer_register(TimerBase, tim_offset::cr1) = tim_cr1::update_request_source;
     *timer_register(TimerBase, tim_offset::psc) = timebase.prescaler;
     *timer_register(TimerBase, tim_offset::arr) = timebase.period;
-    *timer_register(TimerBase, tim_offset::cr2) = tim_cr2::master_mode(tim_cr2::trgo_on_update);
     *timer_register(TimerBase, tim_offset::egr) = tim_egr::update_generation;  // load PSC now
+    *timer_register(TimerBase, tim_offset::sr) = ~tim_sr::update_interrupt_flag;
+    *timer_register(TimerBase, tim_offset::cr2) = tim_cr2::master_mode(tim_cr2::trgo_on_update);
   }
   static void start() {
     *timer_register(TimerBase, tim_offset::cr1) =

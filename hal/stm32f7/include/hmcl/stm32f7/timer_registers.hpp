@@ -37,6 +37,10 @@ inline constexpr Field master_mode{4, 3};  // MMS
 inline constexpr std::uint32_t trgo_on_update = 0b010;
 }  // namespace tim_cr2
 
+namespace tim_sr {
+inline constexpr std::uint32_t update_interrupt_flag = 1u << 0;  // UIF, rc_w0: write 0 to clear
+}  // namespace tim_sr
+
 namespace tim_egr {
 inline constexpr std::uint32_t update_generation = bit(0);  // UG: load PSC/ARR/CCR preloads now
 }

@@ -12,6 +12,7 @@
 
 #include "hmcl/hal/serial_link.hpp"
 #include "hmcl/hal/spsc_byte_ring.hpp"
+#include "hmcl/stm32f7/cortex_m7.hpp"
 #include "hmcl/stm32f7/dma.hpp"
 #include "hmcl/stm32f7/memory_map.hpp"
 #include "hmcl/stm32f7/register.hpp"
@@ -78,6 +79,10 @@ class UsartDmaLink {
     if (frame.empty() || frame.size() > TxCapacity) return false;
     if (TxStream::busy()) return false;  // EN drops to 0 by itself when the last byte is handed over
     std::memcpy(tx_buffer_.data(), frame.data(), frame.size());
+    // The buffer's stores must be done before the DMA, another bus master,
+    // is started and reads it (Cortex-M7 may reorder them past the enable's
+    // store to the device register otherwise).
+    cpu::data_memory_barrier();
     TxStream::clear_flags(dma_flag::all);
     TxStream::PAR::write(static_cast<std::uint32_t>(UsartRegs::transmit_data_address));
     TxStream::M0AR::write(static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(tx_buffer_.data())));
@@ -90,6 +95,7 @@ class UsartDmaLink {
     return true;
   }
   std::size_t receive(std::span<std::uint8_t> buffer) { return rx_.pop(buffer); }
+  std::size_t transmit_room() const { return TxStream::busy() ? 0 : TxCapacity; }
   std::uint32_t receive_overruns() const { return rx_overruns_.load(std::memory_order_relaxed); }
   std::uint32_t line_errors() const { return line_errors_.load(std::memory_order_relaxed); }
 

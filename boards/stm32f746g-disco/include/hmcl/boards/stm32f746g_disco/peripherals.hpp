@@ -73,12 +73,13 @@ inline void start_pressure_scan(PressureScan& scan) {
   enable_clock<Rcc::APB2ENR>(rcc_apb2::adc1 | rcc_apb2::adc3);
   enable_clock<Rcc::APB1ENR>(rcc_apb1::tim6);
   AdcCommon::CCR::write_field(adc_common_ccr::prescaler, adc_common_ccr::prescaler_code(kAdcPrescaler));
+  // The timebase first, while no ADC listens to TRGO yet (tick_timer.hpp).
+  Tim6TickTimer::configure(tick_timebase_for(kClockTree.apb1_timer_hz(), kControlTickHz));
   scan.start(scan_config());
   Nvic::set_priority(irq::dma2_stream0, kPriorityScan);
   Nvic::set_priority(irq::adc, kPriorityAdcError);
   Nvic::enable(irq::dma2_stream0);
   Nvic::enable(irq::adc);
-  Tim6TickTimer::configure(tick_timebase_for(kClockTree.apb1_timer_hz(), kControlTickHz));
 }
 
 inline void start_tick() { stm32f7::Tim6TickTimer::start(); }
