@@ -189,9 +189,9 @@ static_assert(kConfigConstraints.adc_full_scale_counts == 4095 && kSensorFullSca
 // Two configuration slots, one flash sector each (sectors 6 and 7, 256 KiB
 // each, RM0385 §3, Table 3), far above the image. Their addresses come
 // from the linker script (__config_slot_a/b, linker/stm32f746ng.ld). Reading
-// them needs no driver; writing them (erase, program, verify) is not
-// implemented yet, so on a fresh board both read as erased and the built-in
-// default is used (kConfigFallback).
+// them needs no driver; an applied upload is written to one of them
+// (config_flash.hpp, firmware/config_store.hpp). On a fresh board both read
+// as erased and the built-in default is used (kConfigFallback).
 inline constexpr std::size_t kConfigSlotSectorBytes = 256 * 1024;  // firmware/main.cpp checks a slot fits
 
 // ---------------------------------------------------------------- serial link
