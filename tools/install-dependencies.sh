@@ -7,6 +7,7 @@ packages=(
   libeigen3-dev libsundials-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib binutils-arm-none-eabi
   qemu-system-arm openocd gdb-multiarch
+  clang libclang-rt-14-dev  # the fuzz targets only (tools/run-fuzzers.sh): libFuzzer, ASan, UBSan
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -29,4 +29,7 @@ ctest --preset qemu --no-tests=error
 cmake --preset firmware >/dev/null
 cmake --build --preset firmware
 ctest --test-dir build/firmware --output-on-failure --no-tests=error
+# The fuzz targets under ASan/UBSan, a bounded run from the seed corpus.
+tools/run-fuzzers.sh
+
 echo "test-all: everything passed in $(( $(date +%s) - started )) s"
