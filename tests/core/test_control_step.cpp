@@ -2,6 +2,8 @@
 // supervisor's latched faults, and the commands' range checks.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core_test_support.hpp"
 #include "hmcl/model/discrete_model.hpp"
 
@@ -173,6 +175,40 @@ TEST(ControlStep, CommandsAreRangeChecked) {
   EXPECT_EQ(control::apply_command(s, c, static_cast<CommandCode>(200), 0.0f).result, CommandResult::unknown_command);
   EXPECT_EQ(s.requested.heart_rate_bpm, 75.0f);
   EXPECT_FLOAT_EQ(s.requested.v_min_m3, 55e-6f);
+}
+
+// CommandAck's value is the value now in effect (docs/formats.md): for an
+// accepted set-point the one held, read back in the command's unit (which
+// may round differently from the request), for a refused one the old one.
+TEST(ControlStep, AcksSayTheValueNowInEffect) {
+  Bench b;
+  auto& s = b.state;
+  const auto& c = b.config;
+  const auto p1 = control::apply_command(s, c, CommandCode::set_p1_ref_mmhg, 150.3f);
+  ASSERT_EQ(p1.result, CommandResult::ok);
+  EXPECT_EQ(p1.value_in_effect, float(units::pa_to_mmhg(s.p1_ref_pa - c.bench.atmospheric_pressure_pa)));
+  EXPECT_NEAR(p1.value_in_effect, 150.3f, 1e-3f);
+  const auto refused_p1 = control::apply_command(s, c, CommandCode::set_p1_ref_mmhg, -0.001f);
+  EXPECT_EQ(refused_p1.result, CommandResult::rejected_out_of_range);
+  EXPECT_EQ(refused_p1.value_in_effect, p1.value_in_effect);
+  const auto v_max = control::apply_command(s, c, CommandCode::set_v_ref_max_ml, 117.3f);
+  ASSERT_EQ(v_max.result, CommandResult::ok);
+  EXPECT_EQ(v_max.value_in_effect, float(units::m3_to_ml(s.requested.v_max_m3)));
+  const auto v_min = control::apply_command(s, c, CommandCode::set_v_ref_min_ml, 51.7f);
+  ASSERT_EQ(v_min.result, CommandResult::ok);
+  EXPECT_EQ(v_min.value_in_effect, float(units::m3_to_ml(s.requested.v_min_m3)));
+  // The heart-rate bounds, on both sides.
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_heart_rate_bpm, 20.0f).result, CommandResult::ok);
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_heart_rate_bpm, 250.0f).result, CommandResult::ok);
+  const auto below = control::apply_command(s, c, CommandCode::set_heart_rate_bpm, std::nextafter(20.0f, 0.0f));
+  EXPECT_EQ(below.result, CommandResult::rejected_out_of_range);
+  EXPECT_EQ(below.value_in_effect, 250.0f) << "the old value";
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_heart_rate_bpm, std::nextafter(250.0f, 300.0f)).result,
+            CommandResult::rejected_out_of_range);
+  // start: 1 running; stop: 0; clear_faults: 0 (nothing latched); ping: echoed.
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::stop, 5.0f).value_in_effect, 0.0f);
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::clear_faults, 5.0f).value_in_effect, 0.0f);
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::ping, 5.0f).value_in_effect, 5.0f);
 }
 
 TEST(ControlStep, AppliedConductancesAreWhatTheCodesGive) {

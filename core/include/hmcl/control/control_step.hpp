@@ -228,6 +228,21 @@ struct CommandReply {
   float value_in_effect = 0.0f;
 };
 
+// The set-point a set_* command sets, as it is now held (in the command's
+// unit): what its ack says, accepted or not (docs/formats.md, CommandAck).
+// Held in SI, so it may differ from the value sent by the unit conversion's
+// rounding.
+template <typename T>
+float set_point_in_effect(const ControlState<T>& s, const ControlConfig<T>& c, CommandCode code) {
+  switch (code) {
+    case CommandCode::set_heart_rate_bpm: return float(s.requested.heart_rate_bpm);
+    case CommandCode::set_v_ref_max_ml: return float(units::m3_to_ml(s.requested.v_max_m3));
+    case CommandCode::set_v_ref_min_ml: return float(units::m3_to_ml(s.requested.v_min_m3));
+    case CommandCode::set_p1_ref_mmhg: return float(units::pa_to_mmhg(s.p1_ref_pa - c.bench.atmospheric_pressure_pa));
+    default: return 0.0f;
+  }
+}
+
 // Commands from the serial link. Set-points are range-checked; HR and V_ref
 // changes take effect at the next beat.
 template <typename T>
@@ -277,7 +292,7 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
         return reject(float(units::pa_to_mmhg(s.p1_ref_pa - c.bench.atmospheric_pressure_pa)));
       }
       s.p1_ref_pa = c.bench.atmospheric_pressure_pa + pa;
-      return {CommandResult::ok, value};
+      return {CommandResult::ok, set_point_in_effect(s, c, code)};
     }
     case CommandCode::clear_faults:
       // A filter that diverged or that the samples kept contradicting would
@@ -295,7 +310,7 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
       return {CommandResult::unknown_command, 0.0f};
   }
   s.reference.request(s.requested);
-  return {CommandResult::ok, value};
+  return {CommandResult::ok, set_point_in_effect(s, c, code)};
 }
 
 }  // namespace hmcl::control
