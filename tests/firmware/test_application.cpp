@@ -302,6 +302,27 @@ TEST(Application, ReceiveOverrunsOfTheLinkAreReported) {
   EXPECT_EQ(rig.app.counters().receive_overruns, 5u);
 }
 
+// main.cpp locks a board whose watchdog did not take its timeout; with no
+// valid configuration as well, both reasons show in the fault code.
+TEST(Application, LockoutReasonsAddUpInTheFaultCode) {
+  Rig rig;
+  rig.app.lock_in_safe_state(kWatchdogStartFailedFaultCode);
+  rig.send(CommandCode::start);
+  rig.period();
+  EXPECT_FALSE(rig.app.running());
+  auto frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
+  ASSERT_FALSE(frames.empty());
+  EXPECT_EQ(frames.back().fault_code, 0x4000u);
+  EXPECT_EQ(frames.back().dac_codes, kSafe);
+  rig.app.lock_in_safe_state(kNoValidConfigFaultCode);
+  rig.period();
+  frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
+  EXPECT_EQ(frames.back().fault_code, 0xC000u);
+  const auto acks = messages_of<telemetry::CommandAck>(rig.sent_messages());
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].result, telemetry::CommandResult::rejected_while_faulted);
+}
+
 TEST(Application, BatchFitsTheBoardTransmitBuffer) {
   // board.hpp sizes the USART DMA buffer; main.cpp asserts the same for the
   // real types (and the core controller, which adds ConfigAck frames).
