@@ -35,7 +35,11 @@ cmake --build "$build" -j2
 # (about 200 inputs/s here), the other two take bytes (10⁴-10⁵ inputs/s).
 targets=(frames:60000 config_blob:30000 scenario:8000 replay:8000)
 total=0
-export TMPDIR=${TMPDIR:-/tmp}
+# The scenario and replay targets write each input to a file: a folder of
+# this run's own, removed however the run ends.
+scratch=$(mktemp -d "${TMPDIR:-/tmp}/hmcl-fuzz.XXXXXX")
+trap 'rm -rf "$scratch"' EXIT
+export TMPDIR=$scratch
 for entry in "${targets[@]}"; do
   name=${entry%%:*}
   runs=$(( ${entry##*:} * scale ))
