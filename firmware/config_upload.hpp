@@ -71,6 +71,9 @@ class ConfigUpload {
     return answer(ConfigResult::applied);
   }
 
+  // The last complete blob; during apply(), the one being applied.
+  std::span<const std::uint8_t> staged_blob() const { return bytes_; }
+
   // The CRC of a configuration the controller changed itself (a
   // calibration), as its blob would have: encoded in the staging buffer,
   // so an upload in progress starts over (none is taken meanwhile).
