@@ -108,7 +108,7 @@ struct ApplicationCounters {
   std::uint32_t configs_applied = 0;
   std::uint32_t configs_rejected = 0;      // complete blobs refused (invalid or not for this board)
   std::uint32_t config_acks_dropped = 0;   // a ConfigAck replaced before it was sent
-  std::uint32_t configs_persisted = 0;     // applied uploads written to a flash slot
+  std::uint32_t configs_persisted = 0;     // applied uploads and calibrations written to a flash slot
   std::uint32_t config_persist_failures = 0;  // ... whose write failed (the previous slot stays in effect at boot)
   std::uint32_t samples_received = 0;      // lockstep: SensorSample frames, i.e. periods run
 };
@@ -332,6 +332,7 @@ class Application {
       frames_.queue_calibration_report(Ctl::calibration_report(state_));
       if (Ctl::take_calibration(state_, controller_config_)) {
         use_configuration(controller_config_, upload_.crc_of(controller_config_), config_.config_status_bits);
+        persist(upload_.staged_blob());  // crc_of left the blob there
       }
     }
   }
@@ -492,8 +493,14 @@ class Application {
     use_configuration(decoded, crc, static_cast<std::uint16_t>(status_bits));
     Ctl::reconfigure(state_, controller_config_);  // faults stay latched until clear_faults
     ++counters_.configs_applied;
+    persist(upload_.staged_blob());
+  }
+
+  // A configuration now in effect, to the flash slot the next boot reads
+  // (an applied upload, a successful calibration), where the board has one.
+  void persist(std::span<const std::uint8_t> blob) {
     if (persistence_.store == nullptr) return;
-    if (persistence_.store(persistence_.context, upload_.staged_blob())) ++counters_.configs_persisted;
+    if (persistence_.store(persistence_.context, blob)) ++counters_.configs_persisted;
     else ++counters_.config_persist_failures;
   }
 

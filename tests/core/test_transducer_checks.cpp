@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <utility>
 
 #include "core_test_support.hpp"
 #include "hmcl/control/control_step.hpp"
@@ -14,6 +15,8 @@ namespace {
 using control::CommandCode;
 using control::CommandResult;
 
+constexpr double kToleranceForLimits = 3e-6;
+
 safety::SafetyLimits<double> limits() {
   safety::SafetyLimits<double> l;
   l.max_tank_gauge_pa = 1e6;
@@ -22,7 +25,7 @@ safety::SafetyLimits<double> limits() {
   l.max_lv_volume_m3 = 1.0;
   l.max_missing_steps = 20;
   l.max_rejected_steps = 50;
-  l.max_fill_error_m3 = 3e-6;
+  l.max_fill_error_m3 = kToleranceForLimits;
   return l;
 }
 
@@ -32,31 +35,48 @@ safety::SupervisorInputs<double> quiet_bench() {
   in.usable_mask = in.enabled_mask = 0x7F;
   in.lv_volume_estimate_m3 = 1e-4;
   in.full_head_pa = {1467.0, 2152.0, 2447.0};
-  in.stated_fill_m3 = 918.6e-6;
-  in.total_liquid_estimate_m3 = 918.6e-6;
-  in.total_liquid_sigma_m3 = 1e-6;
   return in;
 }
 
-TEST(LiquidBalance, LatchesBeyondItsLimitPlusFourSigmaAndNotWithin) {
-  const auto l = limits();
-  auto in = quiet_bench();
-  const double allowed = l.max_fill_error_m3 + safety::kLiquidBalanceSigmas * in.total_liquid_sigma_m3;  // 7 ml
+constexpr double kFill = 918.6e-6, kTolerance = 3e-6, kPeriod = 1e-3;
+
+TEST(LiquidBalance, OutOnlyBeyondItsToleranceOnceTheWindowsAreFull) {
+  // Noise-free samples: once both windows hold their samples the allowance
+  // is the tolerance itself.
   for (double sign : {1.0, -1.0}) {
-    safety::SupervisorState s;
-    in.total_liquid_estimate_m3 = in.stated_fill_m3 + sign * 0.999 * allowed;
-    EXPECT_EQ(safety::evaluate(s, l, in), 0u) << sign;
-    in.total_liquid_estimate_m3 = in.stated_fill_m3 + sign * 1.001 * allowed;
-    EXPECT_EQ(safety::evaluate(s, l, in), safety::faults::kLiquidImbalance) << sign;
+    for (const auto& [factor, out] : {std::pair{0.999, false}, std::pair{1.001, true}}) {
+      safety::LiquidBalance<double> balance;
+      bool any = false;
+      for (int k = 0; k < 20000; ++k) any = balance.add(kFill + sign * factor * kTolerance, 0.0, kFill, kTolerance, kPeriod);
+      EXPECT_EQ(any, out) << sign << " " << factor;
+    }
   }
-  // A fill not stated is not checked.
+}
+
+TEST(LiquidBalance, AllowsTheNoiseOfAFewSamplesAndCatchesALargeErrorFast) {
+  // 110 ml per sample is the default bench's scatter: the first sample's 4σ
+  // is 440 ml, so 50 ml off is not judged on one sample — but within 0.1 s.
+  safety::LiquidBalance<double> balance;
+  EXPECT_FALSE(balance.add(kFill + 50e-6, 110e-6, kFill, kTolerance, kPeriod));
+  int first_out = -1;
+  for (int k = 1; k < 500 && first_out < 0; ++k) {
+    if (balance.add(kFill + 50e-6, 110e-6, kFill, kTolerance, kPeriod)) first_out = k;
+  }
+  EXPECT_GT(first_out, 10);
+  EXPECT_LT(first_out, 100);
+}
+
+TEST(LiquidBalance, ANonFiniteSampleIsOutNotAPass) {
+  safety::LiquidBalance<double> balance;
+  EXPECT_TRUE(balance.add(std::numeric_limits<double>::quiet_NaN(), 1e-6, kFill, kTolerance, kPeriod));
+}
+
+TEST(LiquidBalance, ItsVerdictLatchesAsLiquidImbalance) {
+  auto in = quiet_bench();
   safety::SupervisorState s;
-  in.stated_fill_m3 = 0.0;
-  EXPECT_EQ(safety::evaluate(s, l, in), 0u);
-  // A non-finite estimate is an imbalance, not a pass.
-  in.stated_fill_m3 = 918.6e-6;
-  in.total_liquid_estimate_m3 = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(safety::evaluate(s, l, in) & safety::faults::kLiquidImbalance, safety::faults::kLiquidImbalance);
+  EXPECT_EQ(safety::evaluate(s, limits(), in), 0u);
+  in.liquid_imbalance = true;
+  EXPECT_EQ(safety::evaluate(s, limits(), in), safety::faults::kLiquidImbalance);
 }
 
 TEST(HeadLimits, AnImpossibleHeadLatchesAfterItsRunAndNamesTheTank) {

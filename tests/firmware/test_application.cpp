@@ -188,9 +188,9 @@ TEST(Application, HelloFirstThenTelemetryEveryDividerTicks) {
   const auto telemetry_frames = messages_of<telemetry::Telemetry>(messages);
   ASSERT_EQ(telemetry_frames.size(), 3u);
   // Pressure conversion with the board's default calibration: 1000 counts of
-  // 300 mmHg over 4095.
-  EXPECT_NEAR(telemetry_frames[0].p1_mmhg, 1000.0f * 300.0f / 4095.0f, 1e-3f);
-  EXPECT_NEAR(telemetry_frames[0].p_la_mmhg, 1600.0f * 300.0f / 4095.0f, 1e-3f);
+  // -20..300 mmHg over 4095.
+  EXPECT_NEAR(telemetry_frames[0].p1_mmhg, 1000.0f * 320.0f / 4095.0f - 20.0f, 1e-3f);
+  EXPECT_NEAR(telemetry_frames[0].p_la_mmhg, 1600.0f * 320.0f / 4095.0f - 20.0f, 1e-3f);
   EXPECT_NEAR(telemetry_frames[1].time_s - telemetry_frames[0].time_s, 10 * 1.0e-3f, 1e-6f);
 }
 

@@ -117,13 +117,14 @@ TEST(BoardTables, CalibrationRoundTripIsExactForAllCodes) {
   }
 }
 
-TEST(BoardTables, DefaultCalibrationSpansZeroToThreeHundredMmHg) {
+TEST(BoardTables, DefaultCalibrationSpansMinusTwentyToThreeHundredMmHg) {
   const auto& calibration = kDefaultCalibration;
   EXPECT_EQ(calibration.full_scale_counts, 4095);
   for (int channel = 0; channel < static_cast<int>(layout::kPressureChannelCount); ++channel) {
-    EXPECT_FLOAT_EQ(calibration.gauge_pa(channel, 0), 0.0f);
+    EXPECT_NEAR(units::pa_to_mmhg(calibration.gauge_pa(channel, 0)), -20.0f, 1e-4f);
     EXPECT_NEAR(units::pa_to_mmhg(calibration.gauge_pa(channel, kAdcFullScaleCode)), 300.0f, 1e-3f);
-    EXPECT_EQ(calibration.counts(channel, -100.0f), 0) << "below range clamps";
+    EXPECT_FALSE(calibration.bottom_rail_is_atmospheric(channel)) << "code 0 is below atmospheric: not a reading";
+    EXPECT_EQ(calibration.counts(channel, units::mmhg_to_pa(-25.0f)), 0) << "below range clamps";
     EXPECT_EQ(calibration.counts(channel, units::mmhg_to_pa(400.0f)), kAdcFullScaleCode) << "above range clamps";
   }
 }

@@ -51,7 +51,7 @@ TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
   const config::Config c = pv_config();
   const Blob original = encode_blob_unchecked(c);
   const auto fields = flatten(c);
-  ASSERT_EQ(fields.size(), 193u) << "scalars of ControlConfig<float>, arrays element by element";
+  ASSERT_EQ(fields.size(), 199u) << "scalars of ControlConfig<float>, arrays element by element";
 
   // Change one scalar at a time: exactly its own bytes change, and each
   // field's bytes come after the previous field's.
@@ -98,7 +98,7 @@ TEST(ConfigBlob, RoundTripIsBitExact) {
   ASSERT_TRUE(result.ok()) << describe(result.error);
   EXPECT_TRUE(same_bits(decoded, original));
   EXPECT_EQ(encode_blob(decoded), blob);
-  EXPECT_EQ(result.crc, le16(blob, 745));
+  EXPECT_EQ(result.crc, le16(blob, 769));
 }
 
 TEST(ConfigBlob, RoundTripKeepsAwkwardButValidFloatsBitForBit) {
@@ -147,16 +147,16 @@ TEST(ConfigBlob, HeaderProblemsAreNamedInCheckOrder) {
     return decode_error_of(b);
   };
   EXPECT_EQ(with([](Blob& b) { b.resize(7); }).error, BlobError::too_short);
-  EXPECT_EQ(with([](Blob& b) { b.resize(746); }).error, BlobError::too_short);
+  EXPECT_EQ(with([](Blob& b) { b.resize(770); }).error, BlobError::too_short);
   EXPECT_EQ(with([](Blob& b) { b[0] = 'X'; }).error, BlobError::bad_magic);
   EXPECT_EQ(with([](Blob& b) { std::fill(b.begin(), b.end(), 0xFF); }).error, BlobError::bad_magic)
       << "erased flash";
   EXPECT_EQ(with([](Blob& b) { b[4] = 1; }).error, BlobError::unsupported_format_version) << "older than read";
-  EXPECT_EQ(with([](Blob& b) { b[4] = 4; }).error, BlobError::unsupported_format_version) << "newer than this board";
+  EXPECT_EQ(with([](Blob& b) { b[4] = 5; }).error, BlobError::unsupported_format_version) << "newer than this board";
   EXPECT_EQ(with([](Blob& b) { b[4] = 2; }).error, BlobError::bad_length) << "format 2 is read, at its own length";
   EXPECT_EQ(with([](Blob& b) { b[6] = static_cast<std::uint8_t>(b[6] + 1); }).error, BlobError::bad_length);
   EXPECT_EQ(with([](Blob& b) { b[100] ^= 0x10; }).error, BlobError::crc_mismatch);
-  EXPECT_EQ(with([](Blob& b) { b[745] ^= 0x01; }).error, BlobError::crc_mismatch);
+  EXPECT_EQ(with([](Blob& b) { b[769] ^= 0x01; }).error, BlobError::crc_mismatch);
   EXPECT_TRUE(with([](Blob& b) { b.push_back(0xAA); }).ok()) << "trailing bytes (rest of a flash slot) are ignored";
   for (const auto& e : {with([](Blob& b) { b[0] = 'X'; }), with([](Blob& b) { b[100] ^= 0x10; })}) {
     EXPECT_EQ(e.field, Field::none) << "header problems name no field";

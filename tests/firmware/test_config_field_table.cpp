@@ -64,7 +64,7 @@ TEST(ConfigFieldTable, NumbersAndNamesFollowTheRows) {
   EXPECT_STREQ(config::to_string(Field::none), "header");
   EXPECT_STREQ(config::to_string(static_cast<Field>(config::kFieldCount)), "unknown field");
   EXPECT_EQ(config::payload_size(2), 733u) << "format 2 as released";
-  EXPECT_EQ(config::kPayloadSize, 737u);
+  EXPECT_EQ(config::kPayloadSize, 761u);
 }
 
 // A struct's own default, where it has one, is the table's.
@@ -160,8 +160,15 @@ TEST(ConfigFieldTable, OlderFormatDecodesWithNewFieldsAtTheirDefaults) {
   const auto result = config::decode(older, decoded);
   ASSERT_TRUE(result.ok()) << config::to_string(result.error.field);
   EXPECT_EQ(decoded.ekf.disagreement_gate_factor, 3.0f) << "not carried by format 2: the table's default";
-  decoded.ekf.disagreement_gate_factor = c.ekf.disagreement_gate_factor;
-  EXPECT_TRUE(hmcl::firmware::testing::same_bits(decoded, c));
+  EXPECT_EQ(decoded.calibration.total_fill_m3, 0.0f) << "format 4's: no stated fill";
+  // Every field newer than format 2 at the table's default, the rest c's.
+  config::Config expected = c;
+  config::visit_fields(
+      [](config::Field field, std::uint8_t, auto& value) {
+        if (!config::carried_in(field, 2)) config::detail::set_default(field, value);
+      },
+      expected);
+  EXPECT_TRUE(hmcl::firmware::testing::same_bits(decoded, expected));
 
   older[4] = 3;  // claims format 3 with format 2's length
   EXPECT_EQ(config::decode(older, decoded).error.error, config::BlobError::bad_length);

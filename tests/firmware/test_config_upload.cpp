@@ -207,7 +207,8 @@ TEST(ConfigBoot, TelemetryCarriesTheCoreControllersEstimates) {
                   report.collective_capacitance_kg_per_pa * 1.0e6f * float(units::kPaPerMmHg));
   EXPECT_GT(t.collective_capacitance_mg_per_mmhg, 0.0f);
   EXPECT_EQ(t.fault_code, 0u);
-  EXPECT_NEAR(t.p1_mmhg, 2184.0f * 300.0f / 4095.0f, 0.01f) << "gauge pressures through the configuration's calibration";
+  EXPECT_NEAR(t.p1_mmhg, 2184.0f * 320.0f / 4095.0f - 20.0f, 0.01f)
+      << "gauge pressures through the configuration's calibration (-20..300 mmHg)";
   // The estimator's path resistances, in dyn·s/cm⁵, as the controller used them.
   EXPECT_EQ(t.r_ao_estimate_dyn_s_cm5, units::pa_s_m3_to_dyn_s_cm5(report.aortic_resistance_estimate));
   EXPECT_EQ(t.r_sys_estimate_dyn_s_cm5, units::pa_s_m3_to_dyn_s_cm5(report.systemic_resistance_estimate));
@@ -226,7 +227,7 @@ TEST(ConfigUpload, ValidBlobIsAppliedWhileStoppedAndAckedWithItsCrc) {
   (void)rig.take_sent();
   const Blob blob = encode_blob(pv_config({"heart_rate_bpm=80", "fbl.a_volume=0.85"}));
   const auto acks = rig.upload(blob);
-  ASSERT_EQ(acks.size(), 17u) << "747 bytes in chunks of 45";
+  ASSERT_EQ(acks.size(), 18u) << "771 bytes in chunks of 45";
   for (std::size_t i = 0; i + 1 < acks.size(); ++i) {
     EXPECT_EQ(acks[i].result, ConfigResult::chunk_stored) << "chunk " << i;
     EXPECT_EQ(acks[i].next_offset, (i + 1) * telemetry::kConfigChunkDataSize);
@@ -259,7 +260,7 @@ TEST(ConfigUpload, InvalidBlobIsRejectedWithItsFieldAndTheOldConfigurationStays)
   config::Config bad = pv_config({"heart_rate_bpm=80"});
   bad.fbl.a_volume = 1.0f;  // |a| < 1 is required
   const auto acks = rig.upload(encode_blob_unchecked(bad));
-  ASSERT_EQ(acks.size(), 17u);
+  ASSERT_EQ(acks.size(), 18u);
   const auto& last = acks.back();
   EXPECT_EQ(last.result, ConfigResult::rejected_invalid_blob);
   EXPECT_EQ(last.blob_error, static_cast<std::uint8_t>(config::BlobError::out_of_range));
@@ -300,7 +301,7 @@ TEST(ConfigUpload, NotWhileRunning) {
   ASSERT_TRUE(rig.app.running());
   (void)rig.take_sent();
   const auto acks = rig.upload(encode_blob(pv_config({"heart_rate_bpm=80"})));
-  ASSERT_EQ(acks.size(), 17u);
+  ASSERT_EQ(acks.size(), 18u);
   for (const auto& ack : acks) EXPECT_EQ(ack.result, ConfigResult::rejected_while_running);
   EXPECT_EQ(rig.app.controller_config().reference.heart_rate_bpm, 60.0f);
   EXPECT_TRUE(rig.app.running());
@@ -352,9 +353,9 @@ TEST(ConfigUpload, ChunksOfTheWrongSizeAreRefused) {
   telemetry::ConfigChunk too_long = CoreRig::chunk_of(blob, 0);
   too_long.length = telemetry::kConfigChunkDataSize + 1;
   EXPECT_EQ(rig.send_chunk(too_long)->result, ConfigResult::rejected_bad_length);
-  telemetry::ConfigChunk overrun = CoreRig::chunk_of(blob, 720);
-  overrun.offset = 720;
-  overrun.length = 28;  // 720 + 28 > 747
+  telemetry::ConfigChunk overrun = CoreRig::chunk_of(blob, 765);
+  overrun.offset = 765;
+  overrun.length = 7;  // 765 + 7 > 771
   EXPECT_EQ(rig.send_chunk(overrun)->result, ConfigResult::rejected_bad_length);
   EXPECT_EQ(rig.app.counters().config_chunks_received, 4u);
 }

@@ -93,16 +93,16 @@ TEST(DefaultConfigBlob, AgreesWithTheBoardWiring) {
   EXPECT_EQ(c.valve_characteristic.current_ma[static_cast<std::size_t>(c.valve_characteristic.current_points - 1)],
             board::kValveFullScaleCurrentMa)
       << "the valve map reaches the drive's full scale, no further";
-  // Sensors: 0..300 mmHg over 4095 counts, the board's default calibration.
+  // Sensors: -20..300 mmHg over 4095 counts, the board's default calibration.
   EXPECT_EQ(c.sensors.full_scale_counts, 4095);
   EXPECT_EQ(c.sensors.full_scale_counts, board::kAdcFullScaleCode);
   EXPECT_EQ(c.sensors.enabled_mask, layout::kAllChannelsMask);
   for (std::size_t ch = 0; ch < c.sensors.channels.size(); ++ch) {
     const auto& channel = c.sensors.channels[ch];
     const auto& wired = board::kDefaultCalibration.channels[ch];
-    EXPECT_EQ(channel.offset_pa, 0.0f);
-    EXPECT_EQ(channel.offset_pa, wired.offset_pa);
-    EXPECT_NEAR(channel.gain_pa_per_count * 4095.0f, units::mmhg_to_pa(300.0f), 1e-6f * units::mmhg_to_pa(300.0f));
+    EXPECT_NEAR(channel.offset_pa, units::mmhg_to_pa(-20.0f), 1e-6f * units::mmhg_to_pa(20.0f));
+    EXPECT_NEAR(channel.offset_pa, wired.offset_pa, 1e-6f * units::mmhg_to_pa(20.0f));
+    EXPECT_NEAR(channel.gain_pa_per_count * 4095.0f, units::mmhg_to_pa(320.0f), 1e-6f * units::mmhg_to_pa(320.0f));
     EXPECT_NEAR(channel.gain_pa_per_count, wired.gain_pa_per_count, 1e-6f * wired.gain_pa_per_count)
         << "channel " << ch << ": the blob's calibration and board.hpp's default agree";
   }

@@ -219,7 +219,7 @@ TEST(LockstepDrive, AReplyWithTheWrongSequenceIsNamed) {
   };
   sim::LockstepDrive drive(load_named_scenario("pv"), std::move(target), nullptr, short_timeouts());
   const std::string error = link_error_of([&] { drive_periods(drive, 1); });
-  EXPECT_NE(error.find("has the wrong sequence: expected 17 (the SensorSample's), got 18"), std::string::npos) << error;
+  EXPECT_NE(error.find("has the wrong sequence: expected 18 (the SensorSample's), got 19"), std::string::npos) << error;
 }
 
 // Not a hang: the drive gives up on the silent target with a LinkError that
@@ -395,27 +395,30 @@ TEST(LinkLog, AHostRunRecordsTheFramesTheFirmwareApplicationSends) {
   const ScratchFolder scratch;
   const LoggedHostRun run = logged_host_run(scratch, "float");
   const auto& frames = run.frames;
-  ASSERT_EQ(frames.size(), 1u + 2u * 17u + 2u * 7000u + 2u);
+  ASSERT_EQ(frames.size(), 1u + 2u * 18u + 2u * 7000u + 2u);
   for (const auto& frame : frames) ASSERT_TRUE(frame.decoded.ok()) << "byte " << frame.offset;
   auto type = [&](std::size_t i) { return frames[i].decoded.message.type; };
   using telemetry::MessageType;
   EXPECT_EQ(type(0), MessageType::hello);
   EXPECT_EQ(frames[0].decoded.message.get_if<telemetry::Hello>()->board_id, telemetry::BoardId::host_simulation);
-  for (std::size_t i = 1; i < 35; i += 2) {
+  // The upload: one chunk and its ack per 45 bytes of the blob.
+  const std::size_t chunks = (config::kBlobSize + telemetry::kConfigChunkDataSize - 1) / telemetry::kConfigChunkDataSize;
+  const std::size_t last_ack = 2 * chunks;
+  for (std::size_t i = 1; i < last_ack + 1; i += 2) {
     EXPECT_EQ(type(i), MessageType::config_chunk);
     EXPECT_EQ(type(i + 1), MessageType::config_ack);
   }
   std::uint16_t crc = 0;
   (void)sim::configuration_blob(load_named_scenario("pv"), &crc);
-  EXPECT_EQ(frames[34].decoded.message.get_if<telemetry::ConfigAck>()->result, telemetry::ConfigResult::applied);
-  EXPECT_EQ(frames[34].decoded.message.get_if<telemetry::ConfigAck>()->config_crc, crc);
-  EXPECT_EQ(type(35), MessageType::sensor_sample);
-  EXPECT_EQ(type(36), MessageType::valve_command);
-  EXPECT_EQ(frames[36].decoded.message.sequence, frames[35].decoded.message.sequence);
-  EXPECT_EQ(type(37), MessageType::command);
-  EXPECT_EQ(type(38), MessageType::command_ack);
-  EXPECT_EQ(frames[38].decoded.message.get_if<telemetry::CommandAck>()->result, telemetry::CommandResult::ok);
-  EXPECT_EQ(type(39), MessageType::sensor_sample);
+  EXPECT_EQ(frames[last_ack].decoded.message.get_if<telemetry::ConfigAck>()->result, telemetry::ConfigResult::applied);
+  EXPECT_EQ(frames[last_ack].decoded.message.get_if<telemetry::ConfigAck>()->config_crc, crc);
+  EXPECT_EQ(type(last_ack + 1), MessageType::sensor_sample);
+  EXPECT_EQ(type(last_ack + 2), MessageType::valve_command);
+  EXPECT_EQ(frames[last_ack + 2].decoded.message.sequence, frames[last_ack + 1].decoded.message.sequence);
+  EXPECT_EQ(type(last_ack + 3), MessageType::command);
+  EXPECT_EQ(type(last_ack + 4), MessageType::command_ack);
+  EXPECT_EQ(frames[last_ack + 4].decoded.message.get_if<telemetry::CommandAck>()->result, telemetry::CommandResult::ok);
+  EXPECT_EQ(type(last_ack + 5), MessageType::sensor_sample);
   EXPECT_EQ(type(frames.size() - 1), MessageType::valve_command);
   // Every ValveCommand is the application's: it says lockstep, as QEMU's do.
   for (const auto& frame : frames) {
@@ -436,8 +439,8 @@ TEST(LinkLog, AHostRunWithTheDoubleCoreIsTheDoubleCoresRun) {
   const ScratchFolder scratch;
   const LoggedHostRun run = logged_host_run(scratch, "double");
   const auto& frames = run.frames;
-  ASSERT_EQ(frames.size(), 1u + 2u * 17u + 2u * 7000u + 2u);
-  EXPECT_EQ(frames[34].decoded.message.get_if<telemetry::ConfigAck>()->result, telemetry::ConfigResult::applied);
+  ASSERT_EQ(frames.size(), 1u + 2u * 18u + 2u * 7000u + 2u);
+  EXPECT_EQ(frames[36].decoded.message.get_if<telemetry::ConfigAck>()->result, telemetry::ConfigResult::applied);
   const sim::RunSummary unlogged = sim::run_scenario(load_named_scenario("pv", {"duration_s=7"}), {std::nullopt, true});
   EXPECT_EQ(run.summary.p_lv_max_mmhg, unlogged.p_lv_max_mmhg);
   EXPECT_EQ(run.summary.v_lv_tracking_rmse_ml, unlogged.v_lv_tracking_rmse_ml);
@@ -452,7 +455,7 @@ TEST(InProcessTarget, TheDoubleCoreTakesOnlyTheBlobOfItsOwnScenario) {
   EXPECT_NO_THROW(sim::LockstepDrive(own, sim::make_in_process_target(own), nullptr, short_timeouts()));
   const std::string error = link_error_of(
       [&] { sim::LockstepDrive drive(other, sim::make_in_process_target(own), nullptr, short_timeouts()); });
-  EXPECT_NE(error.find("the target refused the configuration (chunk at offset 720): rejected_invalid_blob"),
+  EXPECT_NE(error.find("the target refused the configuration (chunk at offset 765): rejected_invalid_blob"),
             std::string::npos)
       << error;
   EXPECT_NE(error.find("board_mismatch"), std::string::npos) << error;

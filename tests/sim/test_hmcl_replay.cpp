@@ -362,7 +362,7 @@ TEST_F(Replay, UnreplayableLogExitsTwoAndWritesNothing) {
 TEST_F(Replay, ConfigChunkLongerThanItsDataIsRefusedAndNamed) {
   const auto list = frames();
   const std::size_t sixth_chunk = nth(list, hmcl::telemetry::MessageType::config_chunk, 6);
-  const std::size_t last_chunk = nth(list, hmcl::telemetry::MessageType::config_chunk, 16);
+  const std::size_t last_chunk = nth(list, hmcl::telemetry::MessageType::config_chunk, 17);
   const struct {
     std::size_t frame;
     std::uint8_t length;
@@ -393,7 +393,10 @@ TEST_F(Replay, ConfigChunkLongerThanItsDataIsRefusedAndNamed) {
 TEST_F(Replay, DoubleCoreLogDiffersAndSaysWhy) {
   const Result cli = run("hmcl-replay", file("double.log") + " --check");
   EXPECT_EQ(cli.exit_code, 1) << cli.output;
-  EXPECT_NE(cli.output.find("period 0 "), std::string::npos) << cli.output;
+  // The double core's conductances part from the float core's within the first periods.
+  EXPECT_NE(cli.output.find(") differs from the core's replay: "), std::string::npos) << cli.output;
+  EXPECT_TRUE(cli.output.find("period 0 ") != std::string::npos || cli.output.find("period 1 ") != std::string::npos)
+      << cli.output;
   EXPECT_NE(cli.output.find("--set core_scalar=float"), std::string::npos) << cli.output;
 }
 

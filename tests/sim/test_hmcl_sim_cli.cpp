@@ -506,7 +506,7 @@ TEST(HmclSimCli, OutputsThroughLinksAndFifosLeaveThemInPlace) {
 // null, not zeros that read as measurements.
 TEST(HmclSimCli, FaultedRunWritesNullForWhatWasNotMeasured) {
   ScratchDir dir;
-  const Result r = run("--scenario pv --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 "
+  const Result r = run("--scenario pv --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 --set calibration.hold_mmhg=50 "
                        "--summary " + dir.file("s.json"));
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find("the run at 60 bpm (overpressure)"), std::string::npos) << r.output;
@@ -548,7 +548,7 @@ TEST(HmclSimCli, ACalibratedRunReportsWhatItFound) {
 }
 
 TEST(HmclSimCli, FaultedSweepRunIsNamed) {
-  const Result r = run("--scenario hr --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 "
+  const Result r = run("--scenario hr --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 --set calibration.hold_mmhg=50 "
                        "--set sweep.heart_rates_bpm=[45]");
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find("the sweep run at 45 bpm (overpressure)"), std::string::npos) << r.output;
@@ -619,18 +619,21 @@ TEST(HmclSimCli, ImplausibleSensorIsNamedWithEachChannelsRejections) {
                        " --summary " + dir.file("s.json"));
   EXPECT_EQ(r.exit_code, 5) << r.output;
   const auto s = read_json(dir.file("s.json"));
-  EXPECT_EQ(s["fault_code"], 8);  // sensor_implausible
+  // sensor_implausible; the liquid balance sees the 10 mmHg too (the AO head moved 680 ml)
+  EXPECT_EQ(s["fault_code"], 8 | 128);
   EXPECT_EQ(s["implausible_channels"], nlohmann::json::array({"p_ao_gas"}));
   const auto& rejected = s["rejected_samples_per_channel"];
   ASSERT_EQ(rejected.size(), 7u) << rejected;
   EXPECT_GT(rejected[3].get<int>(), 50) << "more than safety.max_rejected_steps in a row: " << rejected;
   for (int ch : {0, 1, 2, 4, 5, 6}) EXPECT_LT(rejected[ch].get<int>(), rejected[3].get<int>()) << rejected;
-  EXPECT_NE(r.output.find("s: sensor_implausible on p_ao_gas — the valves went to the safe state"), std::string::npos)
+  EXPECT_NE(r.output.find("s: sensor_implausible on p_ao_gas, liquid_imbalance — the valves went to the safe state"),
+            std::string::npos)
       << r.output;
   EXPECT_NE(line_from(r.output, "samples the innovation gate rejected: ").find("p_ao_gas " + rejected[3].dump()),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("the run at 60 bpm (sensor_implausible on p_ao_gas)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the run at 60 bpm (sensor_implausible on p_ao_gas, liquid_imbalance)"), std::string::npos)
+      << r.output;
 
   // Without a fault: the counts, and no channel; the open loop has no supervisor to count.
   const auto [good, good_summary] = run_with_summary(args + " --quiet");

@@ -240,24 +240,29 @@ TEST(SensorCalibration, ATransducerDriftingDuringItIsNamed) {
   EXPECT_EQ(channel, layout::kAoPressure);
 }
 
-TEST(SensorCalibration, AnOffsetBeyondItsLimitIsRefusedAndOneWithinIsTaken) {
+// A transducer error just inside a calibration limit is taken, just beyond
+// it refused with the limit's failure and the channel.
+void expect_limit(std::array<double, 7> TransducerErrors::*error, int channel, double inside, double beyond,
+                  Failure failure) {
   TransducerErrors e;
-  e.offset_mmhg[layout::kLvGasPressure] = 4.9;  // calibration.max_offset_mmhg = 5
-  EXPECT_EQ(run(pv_with(e, true)).calibration->phase, calibration::Phase::succeeded);
-  e.offset_mmhg[layout::kLvGasPressure] = 5.1;
-  std::uint8_t channel = calibration::kNoChannel;
-  EXPECT_EQ(failure_of(pv_with(e, true), channel), Failure::offset_out_of_range);
-  EXPECT_EQ(channel, layout::kLvGasPressure);
+  (e.*error)[std::size_t(channel)] = inside;
+  EXPECT_EQ(run(pv_with(e, true)).calibration->phase, calibration::Phase::succeeded) << inside;
+  (e.*error)[std::size_t(channel)] = beyond;
+  std::uint8_t named = calibration::kNoChannel;
+  EXPECT_EQ(failure_of(pv_with(e, true), named), failure) << beyond;
+  EXPECT_EQ(named, channel);
+}
+
+TEST(SensorCalibration, AnOffsetBeyondItsLimitIsRefusedAndOneWithinIsTaken) {
+  // calibration.max_offset_mmhg = 5
+  expect_limit(&TransducerErrors::offset_mmhg, layout::kLvGasPressure, 4.9, 5.1, Failure::offset_out_of_range);
+  expect_limit(&TransducerErrors::offset_mmhg, layout::kLvPressure, -4.9, -5.1, Failure::offset_out_of_range);
 }
 
 TEST(SensorCalibration, ASpanBeyondItsLimitIsRefusedAndOneWithinIsTaken) {
-  TransducerErrors e;
-  e.span_percent[layout::kLaPressure] = 4.8;  // calibration.max_span_error = 0.05
-  EXPECT_EQ(run(pv_with(e, true)).calibration->phase, calibration::Phase::succeeded);
-  e.span_percent[layout::kLaPressure] = 5.2;
-  std::uint8_t channel = calibration::kNoChannel;
-  EXPECT_EQ(failure_of(pv_with(e, true), channel), Failure::span_out_of_range);
-  EXPECT_EQ(channel, layout::kLaPressure);
+  // calibration.max_span_error = 0.05
+  expect_limit(&TransducerErrors::span_percent, layout::kLaPressure, 4.8, 5.2, Failure::span_out_of_range);
+  expect_limit(&TransducerErrors::span_percent, layout::kAoPressure, -4.8, -5.2, Failure::span_out_of_range);
 }
 
 }  // namespace

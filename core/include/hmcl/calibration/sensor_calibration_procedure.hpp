@@ -126,7 +126,7 @@ class SensorCalibrationProcedure {
 
   // The settings hold until the procedure ends (the configuration cannot
   // change meanwhile: uploads are refused while it is active).
-  void begin(const CalibrationSettings<T>& settings, const model::BenchParameters<T>& bench,
+  [[gnu::cold]] void begin(const CalibrationSettings<T>& settings, const model::BenchParameters<T>& bench,
              const io::SensorCalibration<T>& sensors, T control_period_s) {
     report_ = {};
     sums_ = {};
@@ -160,7 +160,9 @@ class SensorCalibrationProcedure {
 
   // One period: the sample of this period in, the conductances wanted until
   // the next out. `gauge_pa` is the sample through the calibration in effect.
-  model::GasConductances<T> step(const model::BenchParameters<T>& bench,
+  // Cold (optimised for size): it runs only while calibrating, never in the
+  // control loop's step.
+  [[gnu::cold]] model::GasConductances<T> step(const model::BenchParameters<T>& bench,
                                  const io::SensorCalibration<T>& sensors,
                                  const std::array<T, layout::kPressureChannelCount>& sigma_pa,
                                  const model::GasConductances<T>& g_max, const io::SensorSample& sample,
@@ -208,7 +210,7 @@ class SensorCalibrationProcedure {
 
   // The transducers' lines with this calibration's result folded in:
   // P_true = (P_read − offset) / (1 + s).
-  io::SensorCalibration<T> calibrated(const io::SensorCalibration<T>& before) const {
+  [[gnu::cold]] io::SensorCalibration<T> calibrated(const io::SensorCalibration<T>& before) const {
     io::SensorCalibration<T> after = before;
     for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
       if (!enabled(before, ch)) continue;
@@ -254,7 +256,7 @@ class SensorCalibrationProcedure {
   }
 
   // The window's means; false (and failed) if a channel was missing, moved or noisy.
-  bool window_reading(const io::SensorCalibration<T>& sensors, const std::array<T, layout::kPressureChannelCount>& sigma_pa,
+  [[gnu::cold, gnu::noinline]] bool window_reading(const io::SensorCalibration<T>& sensors, const std::array<T, layout::kPressureChannelCount>& sigma_pa,
                       WindowReading<T>& out, Failure moved = Failure::unstable) {
     const std::uint32_t n_first = window_periods_ / 2, n_second = window_periods_ - n_first;
     for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
@@ -287,7 +289,7 @@ class SensorCalibrationProcedure {
     return true;
   }
 
-  void finish(const io::SensorCalibration<T>& sensors) {
+  [[gnu::cold, gnu::noinline]] void finish(const io::SensorCalibration<T>& sensors) {
     const CalibrationSettings<T>& settings = settings_;
     using namespace model;
     // The zero windows agree (Tank 1 stays at P_c: only the tanks' channels).

@@ -88,6 +88,7 @@ struct ControlState {
   // and the estimator and controller wait.
   calibration::SensorCalibrationProcedure<T> calibration{};
   bool calibration_taken = false;  // its result is in the configuration
+  safety::LiquidBalance<T> liquid_balance{};  // the measured heads against the stated fill
   std::uint32_t step_index = 0;
   StepReport<T> report{};
 };
@@ -148,34 +149,34 @@ model::GasConductances<T> controller_conductances(ControlState<T>& s, const Cont
   return s.report.fbl.conductances;
 }
 
-// What the supervisor needs beyond the readings: the estimate's liquid and
-// the tanks' head limits.
+// What the supervisor needs beyond the readings: the liquid balance's
+// verdict on this sample and the tanks' head limits.
 template <typename T>
-void describe_liquid(const ControlConfig<T>& c, const estimation::Ekf<T>& ekf, safety::SupervisorInputs<T>& watch) {
+void describe_liquid(const ControlConfig<T>& c, const model::BenchPressures<T>& gauge, std::uint8_t usable_mask,
+                     safety::LiquidBalance<T>& balance, safety::SupervisorInputs<T>& watch) {
   using namespace model;
+  T total = T(0), variance = T(0);
+  bool measured = true;
   for (int t = 0; t < kLiquidTankCount; ++t) {
     const LiquidTankGeometry<T>& tank = c.bench.tank(t);
-    watch.full_head_pa[t] = c.bench.head_per_volume(tank) * tank.total_volume_m3;
+    const T k = c.bench.head_per_volume(tank);
+    watch.full_head_pa[t] = k * tank.total_volume_m3;
+    const int gas = tank_gas_index(t), bottom = tank_liquid_index(t);
+    measured = measured && ((usable_mask >> gas) & 1u) && ((usable_mask >> bottom) & 1u);
+    total += (gauge[bottom] - gauge[gas]) / k;
+    variance += (c.sensor_sigma_pa[gas] * c.sensor_sigma_pa[gas] + c.sensor_sigma_pa[bottom] * c.sensor_sigma_pa[bottom]) /
+                (k * k);
   }
-  watch.stated_fill_m3 = c.calibration.total_fill_m3;
-  if (!ekf.initialized()) {
-    watch.stated_fill_m3 = T(0);  // nothing estimated yet
-    return;
-  }
-  const auto x = ekf.state();
-  const auto P = ekf.covariance();
-  watch.total_liquid_estimate_m3 = x[kLvLiquidVolume] + x[kAoLiquidVolume] + x[kLaLiquidVolume];
-  T variance = T(0);
-  for (int i : {int(kLvLiquidVolume), int(kAoLiquidVolume), int(kLaLiquidVolume)}) {
-    for (int j : {int(kLvLiquidVolume), int(kAoLiquidVolume), int(kLaLiquidVolume)}) variance += P(i, j);
-  }
-  watch.total_liquid_sigma_m3 = variance > T(0) ? std::sqrt(variance) : T(0);
+  // Not stated, or a head not measured this sample: nothing to judge.
+  if (!(c.calibration.total_fill_m3 > T(0)) || !measured) return;
+  watch.liquid_imbalance = balance.add(total, std::sqrt(variance), c.calibration.total_fill_m3,
+                                       c.safety.max_fill_error_m3, c.control_period_s);
 }
 
 // A period of the transducer calibration: the procedure has the valves, the
 // supervisor watches the readings (no estimate runs meanwhile).
 template <typename T>
-ValveOutputs<T> calibration_step(ControlState<T>& s, const ControlConfig<T>& c, const io::SensorSample& sample,
+[[gnu::cold]] ValveOutputs<T> calibration_step(ControlState<T>& s, const ControlConfig<T>& c, const io::SensorSample& sample,
                                  const model::BenchPressures<T>& gauge, const model::BenchPressures<T>& absolute) {
   using namespace model;
   namespace sb = status_bits;
@@ -185,7 +186,6 @@ ValveOutputs<T> calibration_step(ControlState<T>& s, const ControlConfig<T>& c, 
   watch.usable_mask = r.usable_mask;
   watch.enabled_mask = c.sensors.enabled_mask;
   watch.estimating = false;
-  describe_liquid(c, s.ekf, watch);
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
   const GasConductances<T> g_max = c.max_conductances();
   GasConductances<T> wanted = safety::safe_state_conductances(g_max);
@@ -282,7 +282,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.parameters_at_bound = s.ekf.parameters_at_bound();
   watch.estimator_healthy = s.ekf.healthy(c.bench);
   watch.lv_volume_estimate_m3 = x[kLvLiquidVolume];
-  detail::describe_liquid(c, s.ekf, watch);
+  detail::describe_liquid(c, gauge, r.usable_mask, s.liquid_balance, watch);
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
 
   ValveOutputs<T> out;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "hmcl/model/bench_model.hpp"
@@ -21,7 +22,7 @@ inline constexpr std::uint16_t kSensorImplausible = 1u << 3;     // a channel ke
 inline constexpr std::uint16_t kEstimatorDiverged = 1u << 4;     // EKF state or covariance not physical
 inline constexpr std::uint16_t kVolumeOutOfRange = 1u << 5;      // V_LV estimate outside its window
 inline constexpr std::uint16_t kOverrun = 1u << 6;               // a step missed its deadline (firmware)
-inline constexpr std::uint16_t kLiquidImbalance = 1u << 7;       // the estimated total liquid is not the stated fill
+inline constexpr std::uint16_t kLiquidImbalance = 1u << 7;       // the measured heads' total liquid is not the stated fill
 inline constexpr std::uint16_t kSensorFaults = kSensorMissing | kSensorImplausible | kLiquidImbalance;
 inline constexpr unsigned kCount = 8;
 
@@ -48,7 +49,7 @@ struct SafetyLimits {
 // A tank's measured head (bottom − gas) may be this far outside [0, full
 // tank] (≈ 5σ of two channels' default noise) before it counts as impossible.
 inline constexpr double kHeadMarginPa = 533.3;  // 4 mmHg
-// The liquid balance allows the estimate's own uncertainty times this.
+// The liquid balance allows its mean's own uncertainty times this.
 inline constexpr double kLiquidBalanceSigmas = 4.0;
 
 struct SupervisorState {
@@ -82,14 +83,43 @@ struct SupervisorInputs {
   bool estimator_healthy = true;
   bool estimating = true;  // false while calibrating: no estimate to judge, only the readings
   T lv_volume_estimate_m3{};
-  // The liquid balance: the estimate's total liquid and its σ against the
-  // stated fill (0: not stated, not checked). A transducer that is off moves
-  // one tank's estimate, and with it the total (docs/control.md §9).
-  T total_liquid_estimate_m3{};
-  T total_liquid_sigma_m3{};
-  T stated_fill_m3{};
+  // The liquid balance said this sample is out (LiquidBalance, below).
+  bool liquid_imbalance = false;
   // Each tank's largest possible head, k_t·V_T (Pa).
   std::array<T, model::kLiquidTankCount> full_head_pa{};
+};
+
+// The liquid balance (docs/control.md §9): the three tanks' measured heads,
+// Σ_t (P_bottom − P_gas)/k_t, are the liquid in them whatever the bench does
+// (the head is hydrostatic), so their mean must be the stated fill. A
+// transducer that is off moves one head and with it the total; no model
+// error of the estimator's (a valve map that is off, a lag) does. Two windows:
+// a fast one (0.5 s) catches a large error at once, a slow one (10 s) a
+// small one; each is a running mean until it has its window of samples, an
+// exponential one after, and allows safety.max_fill_error plus 4σ of itself.
+template <typename T>
+struct LiquidBalance {
+  static constexpr double kWindowsS[2] = {0.5, 10.0};
+  std::array<T, 2> mean_m3{};
+  std::uint32_t samples = 0;
+
+  // This sample's total and its σ (from the channels' noise); true when a
+  // window is out of balance.
+  bool add(T total_m3, T sample_sigma_m3, T stated_m3, T tolerance_m3, T control_period_s) {
+    if (samples < 0xFFFF'FFFFu) ++samples;
+    const T n = T(samples);
+    bool out = false;
+    for (int i = 0; i < 2; ++i) {
+      const T window = T(kWindowsS[i]) / control_period_s;
+      const T weight = n < window ? T(1) / n : T(1) / window;
+      mean_m3[i] += weight * (total_m3 - mean_m3[i]);
+      const T variance = sample_sigma_m3 * sample_sigma_m3 * (n < window ? weight : weight / (T(2) - weight));
+      const T allowed = tolerance_m3 + T(kLiquidBalanceSigmas) * std::sqrt(variance);
+      const T error = mean_m3[i] - stated_m3;
+      out = out || !(error <= allowed && -error <= allowed);
+    }
+    return out;
+  }
 };
 
 // A run of consecutive steps with `condition`, saturating at its type's top.
@@ -155,11 +185,7 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
   if (!in.estimator_healthy) now |= faults::kEstimatorDiverged;
   const T v = in.lv_volume_estimate_m3;
   if (!(v >= limits.min_lv_volume_m3 && v <= limits.max_lv_volume_m3)) now |= faults::kVolumeOutOfRange;
-  if (in.stated_fill_m3 > T(0)) {
-    const T error = in.total_liquid_estimate_m3 - in.stated_fill_m3;
-    const T allowed = limits.max_fill_error_m3 + T(kLiquidBalanceSigmas) * in.total_liquid_sigma_m3;
-    if (!(error <= allowed && -error <= allowed)) now |= faults::kLiquidImbalance;
-  }
+  if (in.liquid_imbalance) now |= faults::kLiquidImbalance;
   return now;
 }
 

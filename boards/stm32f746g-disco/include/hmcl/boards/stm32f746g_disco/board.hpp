@@ -94,15 +94,19 @@ static_assert(kAdcClockHz <= 36'000'000, "ADC clock limit at VDDA >= 2.4 V");
 static_assert(kScanDurationNs < 100'000, "a scan must end long before the next control tick");
 
 // Sensor front end (assumption, see docs/firmware.md): each sensor is
-// conditioned to 0-3.3 V for 0-300 mmHg gauge, VREF+ = VDDA = 3.3 V, so the
-// 12-bit code spans 0-300 mmHg linearly.
+// conditioned to 0-3.3 V for -20..300 mmHg gauge, VREF+ = VDDA = 3.3 V, so
+// the 12-bit code spans -20..300 mmHg linearly. Code 0 lies below
+// atmospheric so that a transducer's negative offset is read, not clipped
+// (the calibration measures it at zero gauge: docs/control.md §9).
+inline constexpr float kSensorBottomMmHg = -20.0f;
 inline constexpr float kSensorFullScaleMmHg = 300.0f;
 inline constexpr std::uint16_t kAdcFullScaleCode = 4095;  // 12-bit conversions
 inline constexpr io::SensorCalibration<float> kDefaultCalibration = [] {
   io::SensorCalibration<float> calibration{};
   calibration.full_scale_counts = kAdcFullScaleCode;
   for (auto& channel : calibration.channels) {
-    channel = {0.0f, units::mmhg_to_pa(kSensorFullScaleMmHg) / static_cast<float>(kAdcFullScaleCode)};
+    channel = {units::mmhg_to_pa(kSensorBottomMmHg),
+               units::mmhg_to_pa(kSensorFullScaleMmHg - kSensorBottomMmHg) / static_cast<float>(kAdcFullScaleCode)};
   }
   return calibration;
 }();
@@ -183,8 +187,9 @@ inline constexpr config::BoardConstraints kConfigConstraints{
 };
 static_assert(kConfigConstraints.valve_full_scale_current_ma == 165.0f && kConfigConstraints.valve_full_scale_code == 4095,
               "valve drive: 0..165 mA over codes 0..4095 (docs/firmware.md)");
-static_assert(kConfigConstraints.adc_full_scale_counts == 4095 && kSensorFullScaleMmHg == 300.0f,
-              "sensors: 0..300 mmHg over 4095 counts (docs/firmware.md)");
+static_assert(kConfigConstraints.adc_full_scale_counts == 4095 && kSensorBottomMmHg == -20.0f &&
+                  kSensorFullScaleMmHg == 300.0f,
+              "sensors: -20..300 mmHg over 4095 counts (docs/firmware.md)");
 
 // Two configuration slots, one flash sector each (sectors 6 and 7, 256 KiB
 // each, RM0385 §3, Table 3), far above the image. Their addresses come
