@@ -44,6 +44,11 @@ struct BenchPlant::Impl {
   int integral_offset = -1;  // 7 gas + 3 liquid
   int size = kStateSize;
 
+  // rk4: the integrated vector itself (cvode keeps it in `y`).
+  static constexpr int kMaxSize = kStateSize + 2 + 10;
+  std::array<double, kMaxSize> fixed{};
+  bool uses_cvode() const { return options.integrator == PlantIntegrator::cvode; }
+
   SUNContext context = nullptr;
   N_Vector y = nullptr;
   N_Vector abs_tol = nullptr;
@@ -53,10 +58,14 @@ struct BenchPlant::Impl {
 
   double t = 0.0;
   long step_index = 0;
-  // Ideal valves: which side of zero the forward pressure difference is on.
+  // Which side of zero each forward pressure difference is on: the ideal
+  // valve's state; with Mynard valves under rk4, which law of dζ/dt holds.
   std::array<bool, 2> ideal_open{false, false};
   // Mynard valves: whether the opening state is past the flow threshold.
   std::array<bool, 2> mynard_passing{false, false};
+  // rk4 counters.
+  long fixed_steps = 0, fixed_rhs = 0, fixed_event_evaluations = 0;
+  int events_this_period = 0;
   GasConductances<double> commanded = GasConductances<double>::Zero();
   GasConductances<double> period_start_conductance = GasConductances<double>::Zero();
   double period_start_time = 0.0;
@@ -68,6 +77,12 @@ struct BenchPlant::Impl {
 
   PlantStatistics current_counters() const {
     PlantStatistics st;
+    if (!uses_cvode()) {
+      st.steps = fixed_steps;
+      st.rhs_evaluations = fixed_rhs;
+      st.root_function_evaluations = fixed_event_evaluations;
+      return st;
+    }
     CVodeGetNumSteps(cvode, &st.steps);
     CVodeGetNumRhsEvals(cvode, &st.rhs_evaluations);
     CVodeGetNumJacEvals(cvode, &st.jacobian_evaluations);
@@ -90,7 +105,8 @@ struct BenchPlant::Impl {
     check(CVodeReInit(cvode, time, y), "CVodeReInit", time);
   }
 
-  double* data() const { return N_VGetArrayPointer(y); }
+  double* data() { return uses_cvode() ? N_VGetArrayPointer(y) : fixed.data(); }
+  const double* data() const { return uses_cvode() ? N_VGetArrayPointer(y) : fixed.data(); }
 
   BenchState<double> bench_state(const double* v) const {
     return Eigen::Map<const BenchState<double>>(v);
@@ -232,6 +248,7 @@ struct BenchPlant::Impl {
     const double* v = data();
     const auto p = model::bench_pressures(bench, bench_state(v));
     ideal_open = {model::mitral_forward_pa(p) > 0.0, model::aortic_forward_pa(p) > 0.0};
+    // (under rk4 ideal_open is also the Mynard law's side of ΔP = 0)
     if (zeta_offset >= 0) {
       mynard_passing = {v[zeta_offset + kMitral] >= model::mynard_flow_threshold(options.mitral),
                         v[zeta_offset + kAortic] >= model::mynard_flow_threshold(options.aortic)};
@@ -271,6 +288,227 @@ struct BenchPlant::Impl {
     return {};
   }
 
+
+  // ---- rk4 ---------------------------------------------------------------
+  // Within one interval the modes (ideal_open, mynard_passing) are fixed, so
+  // the right-hand side is smooth there; a mode changes only at a located
+  // switch. Mynard's dζ/dt is linear in ζ for a given sign of ΔP:
+  //   ΔP > 0: 1 − ζ(τ) = (1 − ζ0)·exp(−K_vo ∫ΔP),  ΔP ≤ 0: ζ(τ) = ζ0·exp(K_vc ∫ΔP),
+  // and is stiff for an explicit step (K·ΔP up to ~1e6 s⁻¹), so ζ is
+  // advanced by that solution with ∫ΔP from the stages' ΔP (Simpson's rule
+  // over the step, the trapezoid to its midpoint): exact in ζ, fourth order
+  // in the pressures, stable at any K.
+
+  double theta_of(int valve, double zeta) const {
+    if (options.heart_valves == HeartValveLaw::ideal) return ideal_open[valve] ? 1.0 : 0.0;
+    if (!mynard_passing[valve]) return 0.0;
+    const auto& p = valve == kMitral ? options.mitral : options.aortic;
+    return model::mynard_flow_coefficient(p, std::max(zeta, model::mynard_flow_threshold(p)));
+  }
+
+  double zeta_after(int valve, double zeta0, double pressure_integral) const {
+    const auto& p = valve == kMitral ? options.mitral : options.aortic;
+    if (ideal_open[valve]) return 1.0 - (1.0 - zeta0) * std::exp(-p.opening_rate_per_pa_s * pressure_integral);
+    return zeta0 * std::exp(p.closing_rate_per_pa_s * pressure_integral);
+  }
+
+  struct Stage {
+    BenchState<double> rate;
+    std::array<double, 2> forward;  // ΔP of the mitral and aortic valves
+    model::BenchFlows<double> flows;
+  };
+
+  // Pressures and ΔP of a stage's state; false if the state is outside the model.
+  bool stage_pressures(const BenchState<double>& x, Stage& st, model::BenchPressures<double>& p) const {
+    double v[kStateSize];
+    Eigen::Map<BenchState<double>>{v} = x;
+    if (!physical(v)) return false;
+    p = model::bench_pressures(bench, x);
+    st.forward = {model::mitral_forward_pa(p), model::aortic_forward_pa(p)};
+    return true;
+  }
+
+  void stage_rate(double time, const model::BenchPressures<double>& p, const std::array<double, 2>& zeta,
+                  Stage& st) const {
+    const HeartValveOpening<double> theta{theta_of(kMitral, zeta[kMitral]), theta_of(kAortic, zeta[kAortic])};
+    st.flows = model::bench_flows(bench, p, conductances_at(time), theta);
+    st.rate = model::bench_state_rate(st.flows);
+  }
+
+  // One RK4 step of length h from y0 (the layout of `fixed`) into y1.
+  // False if a stage left the model's domain.
+  bool rk_step(const double* y0, double t0, double h, double* y1) {
+    ++fixed_rhs;  // counted in steps of four below
+    fixed_rhs += 3;
+    const bool mynard = zeta_offset >= 0;
+    const BenchState<double> x0 = bench_state(y0);
+    std::array<double, 2> z0{0.0, 0.0};
+    if (mynard) z0 = {y0[zeta_offset + kMitral], y0[zeta_offset + kAortic]};
+    auto zeta_at = [&](const std::array<double, 2>& integral) {
+      if (!mynard) return z0;
+      return std::array<double, 2>{zeta_after(kMitral, z0[kMitral], integral[kMitral]),
+                                   zeta_after(kAortic, z0[kAortic], integral[kAortic])};
+    };
+    Stage s1, s2, s3, s4;
+    model::BenchPressures<double> p;
+    if (!stage_pressures(x0, s1, p)) return false;
+    stage_rate(t0, p, z0, s1);
+    const BenchState<double> x2 = x0 + (0.5 * h) * s1.rate;
+    if (!stage_pressures(x2, s2, p)) return false;
+    stage_rate(t0 + 0.5 * h, p,
+               zeta_at({0.25 * h * (s1.forward[0] + s2.forward[0]), 0.25 * h * (s1.forward[1] + s2.forward[1])}), s2);
+    const BenchState<double> x3 = x0 + (0.5 * h) * s2.rate;
+    if (!stage_pressures(x3, s3, p)) return false;
+    stage_rate(t0 + 0.5 * h, p,
+               zeta_at({0.25 * h * (s1.forward[0] + s3.forward[0]), 0.25 * h * (s1.forward[1] + s3.forward[1])}), s3);
+    const BenchState<double> x4 = x0 + h * s3.rate;
+    if (!stage_pressures(x4, s4, p)) return false;
+    auto simpson = [&](int i) {
+      return h / 6.0 * (s1.forward[i] + 2.0 * s2.forward[i] + 2.0 * s3.forward[i] + s4.forward[i]);
+    };
+    const std::array<double, 2> integral{simpson(kMitral), simpson(kAortic)};
+    const std::array<double, 2> z4 = zeta_at(integral);
+    stage_rate(t0 + h, p, z4, s4);
+    const BenchState<double> x1 = x0 + (h / 6.0) * (s1.rate + 2.0 * (s2.rate + s3.rate) + s4.rate);
+    Eigen::Map<BenchState<double>>{y1} = x1;
+    if (mynard) {
+      y1[zeta_offset + kMitral] = z4[kMitral];
+      y1[zeta_offset + kAortic] = z4[kAortic];
+    }
+    if (integral_offset >= 0) {
+      auto combine = [&](auto flow) { return h / 6.0 * (flow(s1) + 2.0 * (flow(s2) + flow(s3)) + flow(s4)); };
+      for (int i = 0; i < layout::kGasValveCount; ++i) {
+        y1[integral_offset + i] = y0[integral_offset + i] + combine([i](const Stage& s) { return s.flows.gas_kg_per_s[i]; });
+      }
+      y1[integral_offset + 7] = y0[integral_offset + 7] + combine([](const Stage& s) { return s.flows.mitral_m3_per_s; });
+      y1[integral_offset + 8] = y0[integral_offset + 8] + combine([](const Stage& s) { return s.flows.aortic_m3_per_s; });
+      y1[integral_offset + 9] =
+          y0[integral_offset + 9] + combine([](const Stage& s) { return s.flows.systemic_m3_per_s; });
+    }
+    return true;
+  }
+
+  // Event functions: 0, 1 the forward ΔP of the mitral and aortic valve
+  // (the ideal valve's switch; the Mynard law's); 2, 3 the Mynard opening
+  // state minus its flow threshold. Each is "past" (true) on the side its
+  // mode says; an event is a mismatch.
+  static constexpr int kEventCount = 4;
+  double event_value(const double* v, int e) const {
+    if (e < 2) {
+      const auto p = model::bench_pressures(bench, bench_state(v));
+      return e == kMitral ? model::mitral_forward_pa(p) : model::aortic_forward_pa(p);
+    }
+    const int valve = e - 2;
+    return v[zeta_offset + valve] - model::mynard_flow_threshold(valve == kMitral ? options.mitral : options.aortic);
+  }
+  bool event_side(int e, double value) const { return e < 2 ? value > 0.0 : value >= 0.0; }
+  bool event_mode(int e) const { return e < 2 ? ideal_open[e] : mynard_passing[e - 2]; }
+  void flip(int e) {
+    if (e < 2) {
+      ideal_open[e] = !ideal_open[e];
+    } else {
+      mynard_passing[e - 2] = !mynard_passing[e - 2];
+    }
+  }
+  int event_count() const { return zeta_offset >= 0 ? 4 : 2; }
+
+  // The step length τ ∈ (0, h] at which event e's function crosses to the
+  // side opposite its mode, by the Illinois variant of regula falsi on
+  // τ ↦ g(rk_step(y0, τ)), to 1e-12 of the step; the end returned is the
+  // one just past the crossing, so the new mode agrees with the state there.
+  double locate(int e, const double* y0, double t0, double h, double g_end) {
+    double lo = 0.0, g_lo = event_value(y0, e), hi = h, g_hi = g_end;
+    std::array<double, kMaxSize> trial{};
+    int side = 0;
+    for (int it = 0; it < 60 && hi - lo > 1e-12 * h; ++it) {
+      double tau = (g_hi != g_lo) ? lo + (hi - lo) * g_lo / (g_lo - g_hi) : 0.5 * (lo + hi);
+      if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
+      ++fixed_event_evaluations;
+      if (!rk_step(y0, t0, tau, trial.data())) {
+        hi = tau;  // (a trial outside the model: look earlier)
+        g_hi = 0.5 * (g_lo + g_hi);
+        continue;
+      }
+      const double g = event_value(trial.data(), e);
+      if (event_side(e, g) == event_mode(e)) {
+        lo = tau;
+        g_lo = g;
+        if (side == -1) g_hi *= 0.5;
+        side = -1;
+      } else {
+        hi = tau;
+        g_hi = g;
+        if (side == 1) g_lo *= 0.5;
+        side = 1;
+      }
+    }
+    return hi;
+  }
+
+  [[noreturn]] void left_domain(double time) const {
+    const std::string why = diagnose();
+    std::ostringstream msg;
+    msg << "the bench left the model's domain at t = " << time << " s"
+        << (why.empty() ? ": a fixed-step stage reached a state outside it" : ": " + why);
+    throw std::runtime_error(msg.str());
+  }
+
+  static constexpr int kMaxEventsPerPeriod = 16;
+
+  // Integrates from t to t_target: RK4 steps, each split where a valve switches.
+  void integrate_fixed(double t_target) {
+    std::array<double, kMaxSize> trial{}, past{};
+    double h_max = t_target - t;
+    int halvings = 0;
+    while (t < t_target) {
+      const double remaining = t_target - t;
+      const bool to_target = h_max >= remaining;
+      const double h = to_target ? remaining : h_max;
+      if (!rk_step(fixed.data(), t, h, trial.data())) {
+        // Too long a step near a cushion's collapse: halve it (the domain
+        // error names the state if it still fails).
+        if (++halvings > 30) left_domain(t);
+        h_max = 0.5 * h;
+        continue;
+      }
+      ++fixed_steps;
+      int first = -1;
+      double tau_first = h;
+      if (events_this_period < kMaxEventsPerPeriod) {
+        for (int e = 0; e < event_count(); ++e) {
+          const double g = event_value(trial.data(), e);
+          if (event_side(e, g) == event_mode(e)) continue;
+          const double tau = locate(e, fixed.data(), t, h, g);
+          if (first < 0 || tau < tau_first) {
+            first = e;
+            tau_first = tau;
+          }
+        }
+      }
+      if (first < 0) {
+        std::copy(trial.begin(), trial.begin() + size, fixed.begin());
+        t = to_target ? t_target : t + h;
+        if (events_this_period >= kMaxEventsPerPeriod) set_modes_from_state();
+        continue;
+      }
+      // Step to just past the first switch, change that valve's mode, go on.
+      if (!rk_step(fixed.data(), t, tau_first, past.data())) left_domain(t);
+      std::copy(past.begin(), past.begin() + size, fixed.begin());
+      t = (to_target && tau_first >= h) ? t_target : t + tau_first;
+      flip(first);
+      ++root_events;
+      ++events_this_period;
+    }
+  }
+
+  void advance_fixed(double t_end, double period_s) {
+    set_modes_from_state();
+    events_this_period = 0;
+    const int n = std::max(1, options.substeps_per_period);
+    const double start = t;
+    for (int i = 1; i <= n; ++i) integrate_fixed(i == n ? t_end : start + period_s * double(i) / double(n));
+  }
+
   std::string last_cvode_message;
   static void error_callback(int, const char*, const char*, char* message, void* user) {
     static_cast<Impl*>(user)->last_cvode_message = message;
@@ -306,6 +544,17 @@ BenchPlant::BenchPlant(const model::BenchParameters<double>& bench, const PlantO
   if (options.track_flow_integrals) {
     s.integral_offset = s.size;
     s.size += 10;
+  }
+  if (!s.uses_cvode()) {
+    double* v = s.fixed.data();
+    for (int i = 0; i < kStateSize; ++i) v[i] = initial_state[i];
+    if (s.zeta_offset >= 0) {
+      const auto p = model::bench_pressures(bench, initial_state);
+      v[s.zeta_offset + kMitral] = model::mitral_forward_pa(p) > 0.0 ? 1.0 : 0.0;
+      v[s.zeta_offset + kAortic] = model::aortic_forward_pa(p) > 0.0 ? 1.0 : 0.0;
+    }
+    s.set_modes_from_state();
+    return;
   }
   check(SUNContext_Create(nullptr, &s.context), "SUNContext_Create", 0.0);
   s.y = N_VNew_Serial(s.size, s.context);
@@ -387,6 +636,11 @@ void BenchPlant::advance(const GasConductances<double>& commanded, double period
   ++s.step_index;
   // The period ends at k·Δt exactly, not at a running sum of Δt.
   const double t_end = s.period_start_time + period_s;
+  if (!s.uses_cvode()) {
+    s.advance_fixed(t_end, period_s);
+    s.t = t_end;
+    return;
+  }
   // A valve whose pressure difference hovers at zero can cross it twice
   // within one root search; re-read each ideal valve's side from the state,
   // so a missed crossing costs at most one period at ΔP ≈ 0 (no flow either way).

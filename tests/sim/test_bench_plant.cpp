@@ -109,8 +109,9 @@ TEST(BenchPlant, TotalLiquidIsConservedOverSixtySecondsOfBeating) {
   EXPECT_LE(worst / total0, 1e-9);
 }
 
-TEST(BenchPlant, EachGasMassChangesByItsIntegratedInflowMinusOutflow) {
+void each_gas_mass_changes_by_its_integrated_inflow_minus_outflow(sim::PlantIntegrator integrator) {
   auto s = pv();
+  s.plant.integrator = integrator;
   s.plant.track_flow_integrals = true;
   // Tight enough that the integrator's error sits below the quadrature's.
   s.plant.relative_tolerance = 1e-9;
@@ -187,6 +188,14 @@ TEST(BenchPlant, EachGasMassChangesByItsIntegratedInflowMinusOutflow) {
   }
 }
 
+TEST(BenchPlant, EachGasMassChangesByItsIntegratedInflowMinusOutflow) {
+  each_gas_mass_changes_by_its_integrated_inflow_minus_outflow(sim::PlantIntegrator::rk4);
+}
+
+TEST(BenchPlant, EachGasMassChangesByItsIntegratedInflowMinusOutflowUnderCvode) {
+  each_gas_mass_changes_by_its_integrated_inflow_minus_outflow(sim::PlantIntegrator::cvode);
+}
+
 // Error of the forward-Euler model against CVODE at 1e-11, fed the same
 // per-period conductances (recorded from the reference run).
 double euler_error(const sim::Scenario& s, const std::vector<GasConductances<double>>& inputs,
@@ -201,6 +210,7 @@ double euler_error(const sim::Scenario& s, const std::vector<GasConductances<dou
 
 TEST(DiscreteModel, ForwardEulerConvergesToCvodeAtFirstOrder) {
   auto s = pv();
+  s.plant.integrator = sim::PlantIntegrator::cvode;
   s.plant.relative_tolerance = 1e-11;
   s.plant.restart_each_period = true;
   sim::BenchPlant reference(s.bench, s.plant, s.initial_state());
@@ -223,13 +233,13 @@ TEST(DiscreteModel, ForwardEulerConvergesToCvodeAtFirstOrder) {
   EXPECT_LT(order23, 1.2);
 }
 
-// The default integration (defaults.json: restart at each period, rtol 1e-6)
-// against a 1e-10 reference that restarts CVODE at every input change, on the
-// beating schedule with hard jumps to the safe state and back.
-TEST(BenchPlant, DefaultToleranceTracksATightReference) {
-  const auto s = pv();
+// A plant setting against a 1e-10 CVODE reference that restarts at every
+// input change, on the beating schedule with hard jumps to the safe state and back.
+void tracks_a_tight_reference(const std::vector<std::string>& overrides, double max_mmhg, double max_ml) {
+  const auto s = pv(overrides);
   std::mt19937 rng(7);
   auto tight = s.plant;
+  tight.integrator = sim::PlantIntegrator::cvode;
   tight.relative_tolerance = 1e-10;
   tight.restart_each_period = true;
   sim::BenchPlant plant(s.bench, s.plant, s.initial_state());
@@ -249,8 +259,16 @@ TEST(BenchPlant, DefaultToleranceTracksATightReference) {
     worst_v = std::max(worst_v, std::abs(plant.state()[model::kLvLiquidVolume] -
                                          reference.state()[model::kLvLiquidVolume]));
   }
-  EXPECT_LT(worst_p, mmhg_to_pa(0.1));
-  EXPECT_LT(worst_v, units::ml_to_m3(0.05));
+  EXPECT_LT(worst_p, mmhg_to_pa(max_mmhg));
+  EXPECT_LT(worst_v, units::ml_to_m3(max_ml));
+}
+
+// The default (defaults.json: rk4, one step per period, split at valve switches).
+TEST(BenchPlant, DefaultIntegratorTracksATightReference) { tracks_a_tight_reference({}, 0.01, 0.005); }
+
+// CVODE at its own defaults (restart at each period, rtol 1e-6).
+TEST(BenchPlant, CvodeAtItsDefaultToleranceTracksATightReference) {
+  tracks_a_tight_reference({"plant.integrator=cvode"}, 0.1, 0.05);
 }
 
 TEST(BenchPlant, MynardValvesOpenAndCloseAndKeepLiquid) {

@@ -306,6 +306,8 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
       {"unknown --set key", "--scenario pv --set heart_rate=60", "heart_rate"},
       {"wrong --set type", "--scenario pv --set heart_rate_bpm=fast", "heart_rate_bpm"},
       {"bad choice", "--scenario pv --set controller=pid", "controller"},
+      {"unknown plant integrator", "--scenario pv --set plant.integrator=euler", "plant.integrator"},
+      {"plant substeps", "--scenario pv --set plant.substeps_per_period=0", "plant.substeps_per_period"},
       {"array length", "--scenario pv --set sensors.bias_mmhg=[1,2]", "sensors.bias_mmhg"},
       {"v_ref order", "--scenario pv --set v_ref_min_ml=130", "v_ref_min_ml"},
       {"unreadable file", dir.file("does-not-exist.json"), "does-not-exist.json"},

@@ -1,7 +1,14 @@
 // The bench as the controller sees it from outside: the continuous model of
 // core/include/hmcl/model/bench_model.hpp in double precision, integrated by
-// SUNDIALS CVODE (BDF, dense direct solver, analytic Jacobian). Gas-valve
-// conductances are inputs held constant over each control period.
+// one of (plant.integrator, docs/model.md §8):
+//  * rk4: classic fourth-order Runge-Kutta on fixed-size vectors, a fixed
+//    number of substeps per control period, each step split where a heart
+//    valve switches (the switch located by its event function's sign change);
+//    Mynard opening states advanced by their exact exponential solution with
+//    the pressure integral taken from the stages;
+//  * cvode: SUNDIALS CVODE (BDF, dense direct solver, analytic Jacobian,
+//    root finding on the valve switches), the reference.
+// Gas-valve conductances are inputs held constant over each control period.
 #pragma once
 
 #include <memory>
@@ -11,14 +18,19 @@
 namespace hmcl::sim {
 
 enum class HeartValveLaw { ideal, mynard };
+enum class PlantIntegrator { rk4, cvode };
 
 struct PlantOptions {
+  PlantIntegrator integrator = PlantIntegrator::rk4;
+  // rk4: steps per control period (before the splits at valve switches).
+  int substeps_per_period = 1;
   HeartValveLaw heart_valves = HeartValveLaw::ideal;
   model::MynardValveParameters<double> mitral{};
   model::MynardValveParameters<double> aortic{};
   // First-order lag of the gas valves' conductance behind the command
   // (0: the valve follows the command at once).
   double gas_valve_lag_s = 0.0;
+  // cvode only:
   double relative_tolerance = 1.0e-6;
   // Restart the BDF history at each control period (inputs jump there).
   bool restart_each_period = true;
@@ -42,7 +54,7 @@ struct PlantStatistics {
   long nonlinear_iterations = 0;
   long linear_setups = 0;
   long root_function_evaluations = 0;
-  long root_events = 0;
+  long root_events = 0;  // heart-valve switches located
   long failure_restarts = 0;  // periods restarted after a CVODE error-test failure
 };
 
@@ -59,7 +71,7 @@ class BenchPlant {
   void set_resistances(double mitral_pa_s_per_m3, double aortic_pa_s_per_m3, double systemic_pa_s_per_m3);
 
   // Integrates over one control period with the commanded conductances.
-  // Throws std::runtime_error naming the time if CVODE fails.
+  // Throws std::runtime_error naming the time if the integration fails.
   void advance(const model::GasConductances<double>& commanded, double period_s);
 
   double time_s() const;
