@@ -67,11 +67,18 @@ telemetry::SensorSample sensor_frame(const AdcSample& sample) {
   return frame;
 }
 
+// One encoded frame on the stack (sent every period: no allocation).
+struct WireFrame {
+  std::array<std::uint8_t, telemetry::kMaxFrameSize> bytes;
+  std::size_t size;
+  std::span<const std::uint8_t> span() const { return {bytes.data(), size}; }
+};
+
 template <telemetry::WireMessage M>
-std::vector<std::uint8_t> wire_bytes(const M& message, std::uint32_t sequence) {
-  std::array<std::uint8_t, telemetry::kMaxFrameSize> wire{};
-  const auto encoded = telemetry::encode(message, sequence, wire);
-  return {wire.begin(), wire.begin() + static_cast<std::ptrdiff_t>(encoded.size)};
+WireFrame wire_bytes(const M& message, std::uint32_t sequence) {
+  WireFrame wire;
+  wire.size = telemetry::encode(message, sequence, wire.bytes).size;
+  return wire;
 }
 
 // The chunks of a blob, in order.
@@ -105,6 +112,8 @@ LockstepDrive::LockstepDrive(const Scenario& scenario, std::unique_ptr<ByteLink>
                              LockstepTimeouts timeouts, ControllerDescription describe_controller)
     : link_(std::move(link)), log_(log), timeouts_(timeouts), describe_controller_(std::move(describe_controller)) {
   report_.target = link_->describe();
+  report_.step_cycles.reserve(std::size_t(std::max(0L, scenario.period_count())));
+  pending_wire_.reserve(telemetry::kMaxFrameSize);
   blob_ = configuration_blob(scenario, &blob_crc_);
   // The mirror runs the configuration the target will run: the blob, decoded.
   const auto decoded = config::decode(blob_, mirror_config_);
@@ -117,13 +126,18 @@ LockstepDrive::LockstepDrive(const Scenario& scenario, std::unique_ptr<ByteLink>
 template <telemetry::WireMessage M>
 void LockstepDrive::send(const M& message, std::uint32_t* sequence_out) {
   const std::uint32_t sequence = next_sequence_++;
-  const auto wire = wire_bytes(message, sequence);
-  link_->write(wire);
-  if (log_) log_->record(wire);
+  const WireFrame wire = wire_bytes(message, sequence);
+  link_->write(wire.span());
+  if (log_) log_->record(wire.span());
   if (sequence_out) *sequence_out = sequence;
 }
 
-telemetry::Message LockstepDrive::receive(milliseconds timeout, const std::string& waiting_for) {
+std::string LockstepDrive::Awaited::str() const {
+  if (period < 0) return std::string(text);
+  return "the ValveCommand of period " + std::to_string(period) + " (sample sequence " + std::to_string(sequence) + ")";
+}
+
+telemetry::Message LockstepDrive::receive(milliseconds timeout, const Awaited& waiting_for) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     while (unread_position_ < unread_.size()) {
@@ -131,23 +145,28 @@ telemetry::Message LockstepDrive::receive(milliseconds timeout, const std::strin
       pending_wire_.push_back(byte);
       const telemetry::StreamEvent event = decoder_.push(byte);
       if (byte == telemetry::kFrameDelimiter || event.kind != telemetry::StreamEventKind::nothing_yet) {
-        std::vector<std::uint8_t> wire;
-        wire.swap(pending_wire_);
+        // (cleared, not swapped out: its capacity serves every frame)
+        const std::size_t wire_size = pending_wire_.size();
         if (event.is_error()) {
+          pending_wire_.clear();
           if (!hello_seen_) continue;  // a board's boot noise, or the delimiter it starts with
-          throw LinkError(std::string("bad frame from the target while waiting for ") + waiting_for + ": " +
-                          telemetry::to_string(event.error) + " (" + std::to_string(wire.size()) + " bytes)");
+          throw LinkError(std::string("bad frame from the target while waiting for ") + waiting_for.str() + ": " +
+                          telemetry::to_string(event.error) + " (" + std::to_string(wire_size) + " bytes)");
         }
-        if (!event.has_message()) continue;
+        if (!event.has_message()) {
+          pending_wire_.clear();
+          continue;
+        }
         const telemetry::Message& message = decoder_.message();
-        if (log_) log_->record(wire);
+        if (log_) log_->record(pending_wire_);
+        pending_wire_.clear();
         if (const auto* fault = message.get_if<telemetry::FaultRecord>()) {
           throw LinkError(std::string("the target faulted (") + telemetry::to_string(fault->fault_kind) + ", pc " +
                           hex(fault->pc) + ", lr " + hex(fault->lr) + ", cfsr " + hex(fault->cfsr) +
-                          ") while waiting for " + waiting_for);
+                          ") while waiting for " + waiting_for.str());
         }
         if (message.type == telemetry::MessageType::hello && hello_seen_) {
-          throw LinkError("the target restarted (a second Hello) while waiting for " + waiting_for);
+          throw LinkError("the target restarted (a second Hello) while waiting for " + waiting_for.str());
         }
         if (message.type == telemetry::MessageType::telemetry) {
           ++report_.telemetry_frames;
@@ -158,7 +177,7 @@ telemetry::Message LockstepDrive::receive(milliseconds timeout, const std::strin
     }
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) {
-      throw LinkError("no " + waiting_for + " from the target within " + std::to_string(timeout.count()) + " ms (" +
+      throw LinkError("no " + waiting_for.str() + " from the target within " + std::to_string(timeout.count()) + " ms (" +
                       report_.target + ")");
     }
     unread_.resize(4096);
@@ -167,19 +186,19 @@ telemetry::Message LockstepDrive::receive(milliseconds timeout, const std::strin
     try {
       n = link_->read(unread_, std::chrono::duration_cast<milliseconds>(deadline - now) + milliseconds(1));
     } catch (const LinkError& e) {
-      throw LinkError(std::string(e.what()) + " (while waiting for " + waiting_for + ")");
+      throw LinkError(std::string(e.what()) + " (while waiting for " + waiting_for.str() + ")");
     }
     unread_.resize(n);
   }
 }
 
 template <telemetry::WireMessage M>
-M LockstepDrive::receive_reply(const std::string& waiting_for, std::uint32_t* sequence_out) {
+M LockstepDrive::receive_reply(const Awaited& waiting_for, std::uint32_t* sequence_out) {
   const telemetry::Message message = receive(timeouts_.reply, waiting_for);
   const M* reply = message.get_if<M>();
   if (!reply) {
     throw LinkError(std::string("the target sent a ") + telemetry::to_string(message.type) + " frame (sequence " +
-                    std::to_string(message.sequence) + ") while " + waiting_for + " was due");
+                    std::to_string(message.sequence) + ") while " + waiting_for.str() + " was due");
   }
   if (sequence_out) *sequence_out = message.sequence;
   return *reply;
@@ -203,8 +222,8 @@ void LockstepDrive::wait_for_hello() {
 void LockstepDrive::upload_configuration() {
   for (const telemetry::ConfigChunk& chunk : chunks_of(blob_)) {
     send(chunk);
-    const auto ack = receive_reply<telemetry::ConfigAck>("the ConfigAck of the chunk at offset " +
-                                                         std::to_string(chunk.offset));
+    const std::string awaited = "the ConfigAck of the chunk at offset " + std::to_string(chunk.offset);
+    const auto ack = receive_reply<telemetry::ConfigAck>(awaited);
     const bool last = std::size_t{chunk.offset} + chunk.length == blob_.size();
     const auto expected = last ? telemetry::ConfigResult::applied : telemetry::ConfigResult::chunk_stored;
     if (ack.result != expected) {
@@ -244,7 +263,8 @@ telemetry::CommandResult LockstepDrive::command(telemetry::CommandCode code, flo
   frame.command = code;
   frame.value = value;
   send(frame);
-  const auto ack = receive_reply<telemetry::CommandAck>(std::string("the CommandAck of ") + telemetry::to_string(code));
+  const std::string awaited = std::string("the CommandAck of ") + telemetry::to_string(code);
+  const auto ack = receive_reply<telemetry::CommandAck>(awaited);
   if (ack.command != code) {
     throw LinkError(std::string("the target acknowledged ") + telemetry::to_string(ack.command) + " instead of " +
                     telemetry::to_string(code));
@@ -287,9 +307,7 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
   std::uint32_t sample_sequence = 0;
   send(sensor_frame(sample), &sample_sequence);
   std::uint32_t reply_sequence = 0;
-  const auto frame = receive_reply<telemetry::ValveCommand>(
-      "the ValveCommand of period " + std::to_string(k) + " (sample sequence " + std::to_string(sample_sequence) + ")",
-      &reply_sequence);
+  const auto frame = receive_reply<telemetry::ValveCommand>(Awaited::valve_command(k, sample_sequence), &reply_sequence);
   if (reply_sequence != sample_sequence) {
     throw LinkError("the ValveCommand of period " + std::to_string(k) + " has the wrong sequence: expected " +
                     std::to_string(sample_sequence) + " (the SensorSample's), got " + std::to_string(reply_sequence));
@@ -373,6 +391,7 @@ class InProcessApplication final : public ByteLink {
   InProcessApplication(const typename Ctl::Config& controller_config, const firmware::ApplicationConfig& config,
                        const hal::ValveCodes& safe_codes)
       : valves_(safe_codes), app_({adc_, valves_, tick_, link_, watchdog_, cycles_}, controller_config, config) {
+    link_.collect_as_stream();
     app_.begin();
   }
 
@@ -381,7 +400,8 @@ class InProcessApplication final : public ByteLink {
   std::size_t read(std::span<std::uint8_t> buffer, milliseconds) override {
     if (unread_.empty()) {
       (void)app_.poll();
-      for (const auto& batch : link_.sent_frames()) unread_.insert(unread_.end(), batch.begin(), batch.end());
+      const auto& sent = link_.sent_stream();
+      unread_.insert(unread_.end(), sent.begin(), sent.end());
       link_.clear_sent();
     }
     const std::size_t n = std::min(buffer.size(), unread_.size());

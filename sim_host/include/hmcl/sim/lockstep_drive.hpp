@@ -30,6 +30,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hmcl/control/control_step.hpp"
@@ -81,9 +82,25 @@ class LockstepDrive final : public Drive {
   void send(const M& message, std::uint32_t* sequence_out = nullptr);
   // The next intact frame from the target; throws on any frame error (after
   // the Hello), on a fault record, on a restart and when `timeout` passes.
-  telemetry::Message receive(std::chrono::milliseconds timeout, const std::string& waiting_for);
+  // What a receive waits for, for its error messages: a text, or a period's
+  // ValveCommand, whose text is only built if one is needed (not every period).
+  struct Awaited {
+    Awaited(const char* what) : text(what) {}
+    Awaited(const std::string& what) : text(what) {}
+    static Awaited valve_command(long period, std::uint32_t sequence) {
+      Awaited a("");
+      a.period = period;
+      a.sequence = sequence;
+      return a;
+    }
+    std::string str() const;
+    std::string_view text;
+    long period = -1;
+    std::uint32_t sequence = 0;
+  };
+  telemetry::Message receive(std::chrono::milliseconds timeout, const Awaited& waiting_for);
   template <telemetry::WireMessage M>
-  M receive_reply(const std::string& waiting_for, std::uint32_t* sequence_out = nullptr);
+  M receive_reply(const Awaited& waiting_for, std::uint32_t* sequence_out = nullptr);
   void compare_with_mirror(long period_index, const telemetry::ValveCommand& target,
                            const control::ValveOutputs<float>& mirror);
 

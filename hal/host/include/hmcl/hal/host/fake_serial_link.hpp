@@ -17,7 +17,11 @@ class FakeSerialLink {
   // --- SerialLink ---
   bool try_send(std::span<const std::uint8_t> frame) {
     if (transmitter_busy_) return false;
-    sent_frames_.emplace_back(frame.begin(), frame.end());
+    if (as_stream_) {
+      sent_stream_.insert(sent_stream_.end(), frame.begin(), frame.end());
+    } else {
+      sent_frames_.emplace_back(frame.begin(), frame.end());
+    }
     return true;
   }
   std::size_t receive(std::span<std::uint8_t> buffer) {
@@ -36,12 +40,22 @@ class FakeSerialLink {
   void inject_overrun(std::uint32_t lost_bytes) { receive_overruns_ += lost_bytes; }
   std::size_t pending_rx() const { return rx_.size(); }
   const std::vector<std::vector<std::uint8_t>>& sent_frames() const { return sent_frames_; }
-  void clear_sent() { sent_frames_.clear(); }
+  // Collect what is sent as one byte stream instead of frame by frame: no
+  // allocation per frame once the stream has grown (a lockstep run's
+  // in-process target sends one frame per period).
+  void collect_as_stream() { as_stream_ = true; }
+  const std::vector<std::uint8_t>& sent_stream() const { return sent_stream_; }
+  void clear_sent() {
+    sent_frames_.clear();
+    sent_stream_.clear();  // (keeps its capacity)
+  }
 
  private:
   bool transmitter_busy_ = false;
   std::deque<std::uint8_t> rx_;
   std::vector<std::vector<std::uint8_t>> sent_frames_;
+  bool as_stream_ = false;
+  std::vector<std::uint8_t> sent_stream_;
   std::uint32_t receive_overruns_ = 0;
 };
 
