@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -71,6 +73,13 @@ TEST(CsvRowFormat, RandomValuesAsPrintf) {
   // Values on a 6-digit rounding boundary, where a wrong rounding shows.
   std::uniform_int_distribution<long> digits(0, 9999999);
   for (int i = 0; i < 20000; ++i) expect_as_printf((double(digits(rng)) + 0.5) * std::pow(10.0, exponent(rng) % 8 - 7));
+  // Exact ties of the fixed conversions (k/2^n with few bits: 0.125, 2.5e-6
+  // is not one, but 0.0000005 rounded from binary is near one), and any bits.
+  std::uniform_int_distribution<long> small(-4000000, 4000000);
+  std::uniform_int_distribution<int> shift(0, 24);
+  for (int i = 0; i < 20000; ++i) expect_as_printf(std::ldexp(double(small(rng)), -shift(rng)));
+  std::uniform_int_distribution<std::uint64_t> any_bits;
+  for (int i = 0; i < 20000; ++i) expect_as_printf(std::bit_cast<double>(any_bits(rng)));
 }
 
 // A whole run: every row has as many cells as the header names, and none is

@@ -57,6 +57,10 @@ class OutputFile {
     writing_path_ = destination_.in_place ? destination_.path : destination_.path + ".tmp";
     file_ = std::fopen(writing_path_.c_str(), "wb");
     failed_ = file_ == nullptr;
+    // A file (not a FIFO or a device, which a reader watches) gets a large
+    // buffer: a run's CSV is tens of MB, and stdio's 4 KiB made a write
+    // system call every ten rows.
+    if (file_ && !destination_.in_place) std::setvbuf(file_, nullptr, _IOFBF, std::size_t{1} << 20);
   }
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
