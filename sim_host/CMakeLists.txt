@@ -18,6 +18,9 @@ add_library(hmcl::sim ALIAS hmcl_sim)
 target_include_directories(hmcl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The firmware's Application on the HAL fakes is the host's logged target (lockstep_drive.cpp).
 target_link_libraries(hmcl_sim PRIVATE hmcl_firmware_app hmcl::hal_host)
+# hmcl-replay decodes on a second thread (replay.cpp).
+find_package(Threads REQUIRED)
+target_link_libraries(hmcl_sim PRIVATE Threads::Threads)
 target_link_libraries(hmcl_sim PUBLIC hmcl::core nlohmann_json::nlohmann_json
   SUNDIALS::cvode_static SUNDIALS::nvecserial_static SUNDIALS::sunlinsoldense_static
   SUNDIALS::sunmatrixdense_static)

@@ -1,5 +1,5 @@
 // hmcl-replay: replays a link log through the float core the firmware runs.
-//   hmcl-replay LOG [--check] [--csv PATH] [--summary PATH] [--quiet]
+//   hmcl-replay LOG [--check] [--csv PATH] [--summary PATH] [--quiet] [--pipelined]
 // LOG is what hmcl-sim --log wrote, or the frames a board sent and received
 // recorded raw from its UART (docs/formats.md, "Logs"). --csv: one row per
 // period with the replayed estimate and commands; --summary: the report as
@@ -25,7 +25,7 @@ constexpr int kExitDifferent = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitWrite = 4;
 
-const char* kUsage = "usage: hmcl-replay LOG [--check] [--csv PATH] [--summary PATH] [--quiet]\n";
+const char* kUsage = "usage: hmcl-replay LOG [--check] [--csv PATH] [--summary PATH] [--quiet] [--pipelined]\n";
 
 [[noreturn]] void usage_error(const std::string& message) {
   std::cerr << "hmcl-replay: error: " << message << "\n" << kUsage;
@@ -69,6 +69,8 @@ Options parse(int argc, char** argv) {
       o.summary = args.value();
     } else if (arg == "--quiet") {
       o.quiet = true;
+    } else if (arg == "--pipelined") {
+      o.replay.pipelined = true;
     } else if (args.is_option()) {
       usage_error("unknown option '" + arg + "'");
     } else if (o.log) {

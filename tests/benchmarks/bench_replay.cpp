@@ -32,11 +32,11 @@ std::string record_pv_log() {
   return path;
 }
 
-void BM_ReplayPv60s(benchmark::State& state) {
+void replay_pv(benchmark::State& state, bool pipelined) {
   const std::string log = record_pv_log();
   double frames = 0.0, periods = 0.0, wall = 0.0;
   for (auto _ : state) {
-    const auto report = sim::replay_log(log, {.check = true, .csv_path = std::nullopt});
+    const auto report = sim::replay_log(log, {.check = true, .csv_path = std::nullopt, .pipelined = pipelined});
     frames += double(report.frames);
     periods += double(report.periods);
     wall += report.wall_time_s;
@@ -46,6 +46,12 @@ void BM_ReplayPv60s(benchmark::State& state) {
   state.counters["periods_per_s"] = periods / wall;
 }
 
+// As hmcl-replay runs by default: everything on one thread.
+void BM_ReplayPv60s(benchmark::State& state) { replay_pv(state, false); }
+// hmcl-replay --pipelined: decoding on a second thread.
+void BM_ReplayPv60sPipelined(benchmark::State& state) { replay_pv(state, true); }
+
 BENCHMARK(BM_ReplayPv60s)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(BM_ReplayPv60sPipelined)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 }  // namespace

@@ -261,6 +261,37 @@ TEST_F(Replay, TruncatedLogIsNamedAndTheRowsReplayedAreKept) {
   EXPECT_EQ(j.at("periods").get<int>(), 2000);
 }
 
+// Decoding on a second thread (the default) or on the caller's gives the
+// same report and the same errors: an intact log, one with a corrupted
+// frame, one cut off, and --check stopping at the corrupted frame.
+TEST_F(Replay, OneThreadAndPipelinedReplaysAgree) {
+  auto list = frames();
+  const std::size_t k = nth(list, hmcl::telemetry::MessageType::valve_command, 700);
+  std::uint8_t& victim = list[k].wire[10];
+  victim = victim == 0x40 ? 0x41 : static_cast<std::uint8_t>(victim ^ 0x40);
+  const std::string corrupted = write_frames("agree-corrupted.log", list);
+  auto bytes = read_bytes(file("float.log"));
+  bytes.resize(list[nth(list, hmcl::telemetry::MessageType::sensor_sample, 1500)].offset + 5);
+  write_bytes(file("agree-truncated.log"), bytes);
+  for (const std::string& log : {file("float.log"), corrupted, file("agree-truncated.log")}) {
+    auto one = replay_log(log, {.check = false, .csv_path = std::nullopt, .pipelined = false});
+    auto two = replay_log(log, {.check = false, .csv_path = std::nullopt, .pipelined = true});
+    one.wall_time_s = two.wall_time_s = 0.0;
+    EXPECT_EQ(one.to_json(), two.to_json()) << log;
+  }
+  std::string messages[2];
+  for (int pipelined = 0; pipelined < 2; ++pipelined) {
+    try {
+      replay_log(corrupted, {.check = true, .csv_path = std::nullopt, .pipelined = pipelined == 1});
+      ADD_FAILURE() << "--check went past the corrupted frame";
+    } catch (const hmcl::sim::ReplayError& e) {
+      EXPECT_EQ(e.kind(), hmcl::sim::ReplayError::Kind::bad_frame);
+      messages[pipelined] = e.what();
+    }
+  }
+  EXPECT_EQ(messages[0], messages[1]);
+}
+
 // A reply lost without trace (the frame gone, not damaged) is a bad frame,
 // found and named with --check or without.
 TEST_F(Replay, MissingValveCommandIsABadFrameWithOrWithoutCheck) {

@@ -18,6 +18,12 @@ namespace hmcl::sim {
 struct ReplayOptions {
   bool check = false;                   // stop at the first difference or bad frame
   std::optional<std::string> csv_path;  // one row per replayed period
+  // Decode the frames on a second thread, up to a thousand frames ahead of
+  // the control steps (the same frames, reports and errors as on one
+  // thread; on a machine with one core everything runs on the caller's).
+  // Off by default: on the 2-core CI machine, shared, it is slower
+  // (docs/performance.md, "Host: replay").
+  bool pipelined = false;
 };
 
 struct ReplayReport {
