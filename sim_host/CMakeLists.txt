@@ -22,7 +22,7 @@ target_link_libraries(hmcl_sim PRIVATE hmcl_firmware_app hmcl::hal_host)
 find_package(Threads REQUIRED)
 target_link_libraries(hmcl_sim PRIVATE Threads::Threads)
 target_link_libraries(hmcl_sim PUBLIC hmcl::core nlohmann_json::nlohmann_json
-  SUNDIALS::cvode_static SUNDIALS::nvecserial_static SUNDIALS::sunlinsoldense_static
+  SUNDIALS::cvode_static SUNDIALS::arkode_static SUNDIALS::nvecserial_static SUNDIALS::sunlinsoldense_static
   SUNDIALS::sunmatrixdense_static)
 target_compile_definitions(hmcl_sim PRIVATE
   HMCL_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"

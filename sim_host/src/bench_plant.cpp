@@ -1,5 +1,6 @@
 #include "hmcl/sim/bench_plant.hpp"
 
+#include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -48,6 +49,7 @@ struct BenchPlant::Impl {
   static constexpr int kMaxSize = kStateSize + 2 + 10;
   std::array<double, kMaxSize> fixed{};
   bool uses_cvode() const { return options.integrator == PlantIntegrator::cvode; }
+  void* erk = nullptr;  // arkode_erk: ARKODE's ERKStep (cvode: none)
 
   SUNContext context = nullptr;
   N_Vector y = nullptr;
@@ -77,6 +79,13 @@ struct BenchPlant::Impl {
 
   PlantStatistics current_counters() const {
     PlantStatistics st;
+    if (erk) {
+      ERKStepGetNumSteps(erk, &st.steps);
+      ERKStepGetNumRhsEvals(erk, &st.rhs_evaluations);
+      ERKStepGetNumErrTestFails(erk, &st.error_test_failures);
+      ERKStepGetNumGEvals(erk, &st.root_function_evaluations);
+      return st;
+    }
     if (!uses_cvode()) {
       st.steps = fixed_steps;
       st.rhs_evaluations = fixed_rhs;
@@ -105,8 +114,8 @@ struct BenchPlant::Impl {
     check(CVodeReInit(cvode, time, y), "CVodeReInit", time);
   }
 
-  double* data() { return uses_cvode() ? N_VGetArrayPointer(y) : fixed.data(); }
-  const double* data() const { return uses_cvode() ? N_VGetArrayPointer(y) : fixed.data(); }
+  double* data() { return y ? N_VGetArrayPointer(y) : fixed.data(); }
+  const double* data() const { return y ? N_VGetArrayPointer(y) : fixed.data(); }
 
   BenchState<double> bench_state(const double* v) const {
     return Eigen::Map<const BenchState<double>>(v);
@@ -509,6 +518,48 @@ struct BenchPlant::Impl {
     for (int i = 1; i <= n; ++i) integrate_fixed(i == n ? t_end : start + period_s * double(i) / double(n));
   }
 
+  // ---- arkode_erk ----------------------------------------------------------
+  [[noreturn]] void erk_failed(int flag, double time) const {
+    const std::string why = diagnose();
+    std::ostringstream msg;
+    if (!why.empty()) {
+      msg << "the bench left the model's domain at t = " << time << " s: " << why;
+    } else {
+      msg << "ARKODE failed at t = " << time << " s with flag " << flag << " (" << ERKStepGetReturnFlagName(flag)
+          << ")" << (last_cvode_message.empty() ? "" : ": " + last_cvode_message);
+    }
+    throw std::runtime_error(msg.str());
+  }
+
+  void advance_erk(double t_end, double period_s) {
+    set_modes_from_state();
+    auto reset = [&](double time) {
+      if (ERKStepReset(erk, time, y) < 0) erk_failed(-1, time);
+      ERKStepSetStopTime(erk, t_end);
+    };
+    reset(t);
+    ERKStepSetInitStep(erk, period_s);
+    double reached = t;
+    while (reached < t_end) {
+      const int flag = ERKStepEvolve(erk, t_end, y, &reached, ARK_NORMAL);
+      if (flag < 0) erk_failed(flag, reached);
+      if (flag == ARK_ROOT_RETURN) {
+        int found[2] = {0, 0};
+        ERKStepGetRootInfo(erk, found);
+        for (int valve = 0; valve < 2; ++valve) {
+          if (found[valve] == 0) continue;
+          ++root_events;
+          if (options.heart_valves == HeartValveLaw::ideal) {
+            ideal_open[valve] = found[valve] > 0;
+          } else {
+            mynard_passing[valve] = found[valve] > 0;
+          }
+        }
+        reset(reached);
+      }
+    }
+  }
+
   std::string last_cvode_message;
   static void error_callback(int, const char*, const char*, char* message, void* user) {
     static_cast<Impl*>(user)->last_cvode_message = message;
@@ -545,7 +596,7 @@ BenchPlant::BenchPlant(const model::BenchParameters<double>& bench, const PlantO
     s.integral_offset = s.size;
     s.size += 10;
   }
-  if (!s.uses_cvode()) {
+  if (options.integrator == PlantIntegrator::rk4) {
     double* v = s.fixed.data();
     for (int i = 0; i < kStateSize; ++i) v[i] = initial_state[i];
     if (s.zeta_offset >= 0) {
@@ -593,6 +644,22 @@ BenchPlant::BenchPlant(const model::BenchParameters<double>& bench, const PlantO
     for (int i = 7; i < 10; ++i) atol[s.integral_offset + i] = rtol * bench.lv.total_volume_m3;
   }
 
+  if (options.integrator == PlantIntegrator::arkode_erk) {
+    // Explicit, order 4 (ARKODE's default table of that order), adaptive, with
+    // root finding on the valve switches and a reset at each period (the
+    // inputs jump there) and at each switch.
+    s.erk = ERKStepCreate(Impl::rhs_callback, 0.0, s.y, s.context);
+    if (!s.erk) throw std::runtime_error("ARKODE: ERKStepCreate failed");
+    check(ERKStepSetUserData(s.erk, &s), "ERKStepSetUserData", 0.0);
+    check(ERKStepSetErrHandlerFn(s.erk, Impl::error_callback, &s), "ERKStepSetErrHandlerFn", 0.0);
+    check(ERKStepSVtolerances(s.erk, rtol, s.abs_tol), "ERKStepSVtolerances", 0.0);
+    check(ERKStepSetOrder(s.erk, 4), "ERKStepSetOrder", 0.0);
+    check(ERKStepRootInit(s.erk, 2, Impl::root_callback), "ERKStepRootInit", 0.0);
+    check(ERKStepSetNoInactiveRootWarn(s.erk), "ERKStepSetNoInactiveRootWarn", 0.0);
+    check(ERKStepSetMaxNumSteps(s.erk, 100000), "ERKStepSetMaxNumSteps", 0.0);
+    s.set_modes_from_state();
+    return;
+  }
   s.cvode = CVodeCreate(CV_BDF, s.context);
   if (!s.cvode) throw std::runtime_error("CVODE: CVodeCreate failed");
   check(CVodeInit(s.cvode, Impl::rhs_callback, 0.0, s.y), "CVodeInit", 0.0);
@@ -612,6 +679,7 @@ BenchPlant::BenchPlant(const model::BenchParameters<double>& bench, const PlantO
 
 BenchPlant::~BenchPlant() {
   Impl& s = *impl_;
+  if (s.erk) ERKStepFree(&s.erk);
   if (s.cvode) CVodeFree(&s.cvode);
   if (s.solver) SUNLinSolFree(s.solver);
   if (s.jacobian) SUNMatDestroy(s.jacobian);
@@ -636,8 +704,13 @@ void BenchPlant::advance(const GasConductances<double>& commanded, double period
   ++s.step_index;
   // The period ends at k·Δt exactly, not at a running sum of Δt.
   const double t_end = s.period_start_time + period_s;
-  if (!s.uses_cvode()) {
+  if (s.options.integrator == PlantIntegrator::rk4) {
     s.advance_fixed(t_end, period_s);
+    s.t = t_end;
+    return;
+  }
+  if (s.erk) {
+    s.advance_erk(t_end, period_s);
     s.t = t_end;
     return;
   }

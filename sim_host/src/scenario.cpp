@@ -176,8 +176,10 @@ Scenario scenario_from_document(const json& document) {
   for (int i = 0; i < 7; ++i) s.g_max[i] = g_max[i];
 
   auto& p = s.plant;
-  p.integrator = r.choice("plant.integrator", {"rk4", "cvode"}) == "cvode" ? PlantIntegrator::cvode
-                                                                          : PlantIntegrator::rk4;
+  const std::string integrator = r.choice("plant.integrator", {"rk4", "cvode", "arkode_erk"});
+  p.integrator = integrator == "cvode"        ? PlantIntegrator::cvode
+                 : integrator == "arkode_erk" ? PlantIntegrator::arkode_erk
+                                              : PlantIntegrator::rk4;
   p.substeps_per_period = static_cast<int>(r.integer("plant.substeps_per_period", 1, 1000));
   p.heart_valves = r.choice("plant.heart_valves", {"ideal", "mynard"}) == "mynard" ? HeartValveLaw::mynard
                                                                                    : HeartValveLaw::ideal;

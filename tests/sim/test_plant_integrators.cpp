@@ -52,6 +52,13 @@ TEST(PlantIntegrators, CvodeAtItsDefaultToleranceTracksTheTightReference) {
   check({"cvode", {"plant.integrator=cvode"}, 0.25, 0.15});
 }
 
+// ARKODE's explicit order-4 method at the plant's default rtol 1e-6.
+// Measured: ≤ 0.0007 mmHg and 0.0002 ml with ideal valves, 0.0019 mmHg and
+// 0.0004 ml with Mynard's.
+TEST(PlantIntegrators, ArkodeErkTracksTheTightCvodeReference) {
+  check({"arkode_erk", {"plant.integrator=arkode_erk"}, 0.01, 0.002});
+}
+
 TEST(PlantIntegrators, TheDefaultIsRk4AndCvodeIsOneSetAway) {
   EXPECT_EQ(sim::testing::scenario("pv").plant.integrator, sim::PlantIntegrator::rk4);
   EXPECT_EQ(sim::testing::scenario("pv", {"plant.integrator=cvode"}).plant.integrator, sim::PlantIntegrator::cvode);

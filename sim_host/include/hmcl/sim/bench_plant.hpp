@@ -7,7 +7,9 @@
 //    Mynard opening states advanced by their exact exponential solution with
 //    the pressure integral taken from the stages;
 //  * cvode: SUNDIALS CVODE (BDF, dense direct solver, analytic Jacobian,
-//    root finding on the valve switches), the reference.
+//    root finding on the valve switches), the reference;
+//  * arkode_erk: SUNDIALS ARKODE's explicit Runge-Kutta (ERKStep, order 4,
+//    adaptive, the same tolerances and root finding), reset each period.
 // Gas-valve conductances are inputs held constant over each control period.
 #pragma once
 
@@ -18,7 +20,7 @@
 namespace hmcl::sim {
 
 enum class HeartValveLaw { ideal, mynard };
-enum class PlantIntegrator { rk4, cvode };
+enum class PlantIntegrator { rk4, cvode, arkode_erk };
 
 struct PlantOptions {
   PlantIntegrator integrator = PlantIntegrator::rk4;
@@ -30,7 +32,7 @@ struct PlantOptions {
   // First-order lag of the gas valves' conductance behind the command
   // (0: the valve follows the command at once).
   double gas_valve_lag_s = 0.0;
-  // cvode only:
+  // cvode and arkode_erk:
   double relative_tolerance = 1.0e-6;
   // Restart the BDF history at each control period (inputs jump there).
   bool restart_each_period = true;
