@@ -29,14 +29,45 @@ def step_table(b):
 
 
 def rtf_table(b):
-    rows = ["| run (pv, 60 s, 1 kHz control, no output files) | real-time factor | CVODE steps per period |",
-            "|---|---|---|"]
-    for label, name in [("closed loop, double core", "BM_ClosedLoopPv60s/iterations:3"),
-                        ("closed loop, float core", "BM_ClosedLoopPv60sFloatCore/iterations:3"),
-                        ("open loop (issue 2 drive)", "BM_OpenLoopPv60s/iterations:3")]:
-        r = b.get(name)
-        if r:
-            rows.append(f"| {label} | {r['real_time_factor']:.0f}× | {r['plant_steps_per_period']:.2f} |")
+    rows = ["| run (pv, 60 s, 1 kHz control) | plant | real-time factor (wall) | per CPU second | vs the CVODE plant, same run (CPU) | plant steps per period |",
+            "|---|---|---|---|---|---|"]
+    for label, name, reference in [
+            ("closed loop, double core, no output files", "BM_ClosedLoopPv60s", "BM_ClosedLoopPv60sCvode"),
+            ("closed loop, double core, no output files", "BM_ClosedLoopPv60sCvode", None),
+            ("closed loop, double core, no output files", "BM_ClosedLoopPv60sArkodeErk", "BM_ClosedLoopPv60sCvode"),
+            ("closed loop, double core, `--csv`", "BM_ClosedLoopPv60sCsv", "BM_ClosedLoopPv60sCvodeCsv"),
+            ("closed loop, double core, `--csv`", "BM_ClosedLoopPv60sCvodeCsv", None),
+            ("closed loop, float core, no output files", "BM_ClosedLoopPv60sFloatCore", None),
+            ("open loop (issue 2 drive), no output files", "BM_OpenLoopPv60s", "BM_OpenLoopPv60sCvode"),
+            ("open loop (issue 2 drive), no output files", "BM_OpenLoopPv60sCvode", None)]:
+        r = b.get(name + "/iterations:3")
+        if not r:
+            continue
+        plant = "cvode" if "Cvode" in name else "arkode_erk" if "Arkode" in name else "rk4 (default)"
+        ref = b.get(reference + "/iterations:3") if reference else None
+        # Simulated seconds per second of the process's CPU time: what a shared machine's load does not move.
+        cpu_rtf = 60.0 / (r["cpu_time"] / 1e3)
+        ratio = f"{ref['cpu_time'] / r['cpu_time']:.2f}×" if ref else "—"
+        rows.append(f"| {label} | {plant} | {r['real_time_factor']:.0f}× | {cpu_rtf:.0f}× | {ratio} | {r['plant_steps_per_period']:.2f} |")
+    return "\n".join(rows)
+
+
+def integrators_table(b):
+    rows = ["| plant.integrator | worst pressure error (mmHg) | worst V_LV error (ml) | ideal valves only: pressure (mmHg) / V_LV (ml) | plant µs per period | vs cvode rtol 1e-6 | steps / right-hand sides per period |",
+            "|---|---|---|---|---|---|---|"]
+    cvode = b.get("BM_PlantIntegrator/cvode_rtol_1e-6/iterations:1")
+    labels = {"rk4": "rk4 (default)", "rk4_4_substeps": "rk4, 4 substeps", "cvode_rtol_1e-6": "cvode, rtol 1e-6 (its default)",
+              "cvode_rtol_1e-7": "cvode, rtol 1e-7", "arkode_erk_rtol_1e-6": "arkode_erk, rtol 1e-6"}
+    for name, r in b.items():
+        if not name.startswith("BM_PlantIntegrator/"):
+            continue
+        key = name.split("/")[1]
+        ratio = f"{cvode['plant_us_per_period'] / r['plant_us_per_period']:.1f}× faster" if cvode else "—"
+        if cvode is r:
+            ratio = "1×"
+        rows.append(f"| {labels.get(key, key)} | {r['worst_pressure_error_mmhg']:.4f} | {r['worst_v_lv_error_ml']:.5f} | "
+                    f"{r['worst_pressure_error_ideal_mmhg']:.4f} / {r['worst_v_lv_error_ideal_ml']:.5f} | "
+                    f"{r['plant_us_per_period']:.2f} | {ratio} | {r['steps_per_period']:.2f} / {r['rhs_per_period']:.2f} |")
     return "\n".join(rows)
 
 
@@ -53,12 +84,27 @@ def tolerance_table(b):
 
 
 def replay_table(b):
-    rows = ["| log (pv, 60 s, float core) replayed with --check, no CSV | frames per second | periods per second | per period |",
-            "|---|---|---|---|"]
-    r = b.get("BM_ReplayPv60s/iterations:10")
-    if r:
-        rows.append(f"| decode + EKF + controller + compare | {r['frames_per_s'] / 1e6:.2f} M | "
-                    f"{r['periods_per_s'] / 1e6:.2f} M | {1e9 / r['periods_per_s']:.0f} ns |")
+    rows = ["| log (pv, 60 s, float core) replayed with --check, no CSV | frames per second (wall) | periods per second (wall) | per period (wall) | periods per CPU second | vs one thread, same run (wall) |",
+            "|---|---|---|---|---|---|"]
+    one = b.get("BM_ReplayPv60s/iterations:10")
+    for label, name in [("one thread (default): decode + EKF + controller + compare", "BM_ReplayPv60s/iterations:10"),
+                        ("`--pipelined`: decoding on a second thread", "BM_ReplayPv60sPipelined/iterations:10")]:
+        r = b.get(name)
+        if r:
+            ratio = f"{r['periods_per_s'] / one['periods_per_s']:.2f}×" if one else "—"
+            per_cpu = 60000.0 / (r["cpu_time"] / 1e3)  # (both threads' CPU time, pipelined)
+            rows.append(f"| {label} | {r['frames_per_s'] / 1e6:.2f} M | "
+                        f"{r['periods_per_s'] / 1e6:.2f} M | {1e9 / r['periods_per_s']:.0f} ns | {per_cpu / 1e6:.2f} M | {ratio} |")
+    return "\n".join(rows)
+
+
+def decode_table(b):
+    rows = ["| one period's two frames (SensorSample 23 B + ValveCommand 58 B unstuffed) | ns |", "|---|---|"]
+    for label, name in [("whole decode (COBS, CRC, header, fields)", "BM_DecodePeriodFrames"),
+                        ("of which COBS", "BM_CobsDecodePeriodFrames"), ("of which CRC-16", "BM_Crc16PeriodFrames")]:
+        r = b.get(name)
+        if r:
+            rows.append(f"| {label} | {r['cpu_time']:.0f} |")
     return "\n".join(rows)
 
 
@@ -72,7 +118,8 @@ def main():
         sys.exit(__doc__)
     context, benchmarks = load(sys.argv[1])
     tables = {"machine": machine(context), "step": step_table(benchmarks), "rtf": rtf_table(benchmarks),
-              "tolerance": tolerance_table(benchmarks), "replay": replay_table(benchmarks)}
+              "tolerance": tolerance_table(benchmarks), "replay": replay_table(benchmarks),
+              "integrators": integrators_table(benchmarks), "decode": decode_table(benchmarks)}
     with open(sys.argv[2]) as f:
         doc = f.read()
     for name, text in tables.items():

@@ -1,4 +1,4 @@
-// Accuracy against cost of the plant's integration settings: the worst
+// Accuracy against cost of CVODE's integration settings (plant.integrator=cvode): the worst
 // pressure error against an rtol-1e-10 reference on a harsh beating schedule
 // (hard jumps to the safe state), and CVODE steps per control period in the
 // pv closed loop.
@@ -47,9 +47,10 @@ model::GasConductances<double> harsh_schedule(int k, const model::BenchPressures
 void BM_PlantTolerance(benchmark::State& state, bool restart, double rtol) {
   const auto s = pv();
   auto options = s.plant;
+  options.integrator = sim::PlantIntegrator::cvode;
   options.restart_each_period = restart;
   options.relative_tolerance = rtol;
-  auto tight = s.plant;
+  auto tight = options;
   tight.restart_each_period = true;
   tight.relative_tolerance = 1e-10;
   double worst = 0.0;
@@ -67,7 +68,9 @@ void BM_PlantTolerance(benchmark::State& state, bool restart, double rtol) {
   char tolerance[64];
   std::snprintf(tolerance, sizeof tolerance, "plant.relative_tolerance=%g", rtol);
   const auto run = sim::run_scenario(
-      pv({std::string("plant.restart_each_period=") + (restart ? "true" : "false"), tolerance, "duration_s=10"}), {});
+      pv({"plant.integrator=cvode", std::string("plant.restart_each_period=") + (restart ? "true" : "false"), tolerance,
+          "duration_s=10"}),
+      {});
   state.counters["worst_pressure_error_mmhg"] = units::pa_to_mmhg(worst);
   state.counters["closed_loop_steps_per_period"] = double(run.plant_steps) / 10000.0;
   state.counters["closed_loop_real_time_factor"] = run.real_time_factor;
