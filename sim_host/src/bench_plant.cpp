@@ -48,7 +48,6 @@ struct BenchPlant::Impl {
   // rk4: the integrated vector itself (cvode keeps it in `y`).
   static constexpr int kMaxSize = kStateSize + 2 + 10;
   std::array<double, kMaxSize> fixed{};
-  bool uses_cvode() const { return options.integrator == PlantIntegrator::cvode; }
   void* erk = nullptr;  // arkode_erk: ARKODE's ERKStep (cvode: none)
 
   SUNContext context = nullptr;
@@ -86,7 +85,7 @@ struct BenchPlant::Impl {
       ERKStepGetNumGEvals(erk, &st.root_function_evaluations);
       return st;
     }
-    if (!uses_cvode()) {
+    if (options.integrator == PlantIntegrator::rk4) {
       st.steps = fixed_steps;
       st.rhs_evaluations = fixed_rhs;
       st.root_function_evaluations = fixed_event_evaluations;
@@ -347,8 +346,7 @@ struct BenchPlant::Impl {
   // One RK4 step of length h from y0 (the layout of `fixed`) into y1.
   // False if a stage left the model's domain.
   bool rk_step(const double* y0, double t0, double h, double* y1) {
-    ++fixed_rhs;  // counted in steps of four below
-    fixed_rhs += 3;
+    fixed_rhs += 4;  // (the four stages, counted even if one leaves the domain)
     const bool mynard = zeta_offset >= 0;
     const BenchState<double> x0 = bench_state(y0);
     std::array<double, 2> z0{0.0, 0.0};

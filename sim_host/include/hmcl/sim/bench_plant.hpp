@@ -32,9 +32,10 @@ struct PlantOptions {
   // First-order lag of the gas valves' conductance behind the command
   // (0: the valve follows the command at once).
   double gas_valve_lag_s = 0.0;
-  // cvode and arkode_erk:
+  // cvode and arkode_erk: the relative tolerance (the absolute ones scale with it).
   double relative_tolerance = 1.0e-6;
-  // Restart the BDF history at each control period (inputs jump there).
+  // cvode: restart the BDF history at each control period (inputs jump
+  // there). arkode_erk always restarts; rk4 keeps no history.
   bool restart_each_period = true;
   // Integrate every valve flow alongside the state, for balance checks.
   bool track_flow_integrals = false;
