@@ -310,7 +310,8 @@ void LockstepDrive::compare_calibration_with_mirror(long k) {
   if (!expected_calibration_) {
     difference = " the target ended a calibration the host core had not;";
   } else {
-    if (wire_bytes(*target_calibration_, 0) != wire_bytes(*expected_calibration_, 0)) {
+    const WireFrame target = wire_bytes(*target_calibration_, 0), expected = wire_bytes(*expected_calibration_, 0);
+    if (!std::ranges::equal(target.span(), expected.span())) {
       difference = " CalibrationReport: " + calibration_failure_text(calibration::report_from_frame(*target_calibration_)) +
                    " vs " + calibration_failure_text(calibration::report_from_frame(*expected_calibration_)) +
                    " (or their offsets and spans differ);";

@@ -359,19 +359,25 @@ namespace {
 // What a failure says about the bench, and what to do (docs/control.md §9).
 std::string calibration_failure_message(const calibration::CalibrationReport<double>& r) {
   using calibration::Failure;
-  const double mmhg = units::pa_to_mmhg(r.failure_value);
+  // Two decimals: the readings resolve ≈ 0.01 mmHg.
+  const auto two_decimals = [](double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.2f", v);
+    return std::string(text);
+  };
+  const std::string mmhg = two_decimals(units::pa_to_mmhg(r.failure_value));
   std::string what = "the transducer calibration failed: " + calibration_failure_text(r);
   switch (r.failure) {
     case Failure::fill_not_stated: return what + ": the total fill (calibration.total_fill_m3) is not stated";
     case Failure::channel_missing: return what + ": it gave no usable sample (railed, or not converting)";
-    case Failure::unstable: return what + ": its reading moved " + format_number(mmhg) + " mmHg within a window (the bench was not at rest, or the transducer drifts)";
-    case Failure::noisy: return what + ": its scatter is " + format_number(mmhg) + " mmHg, far above the configured noise";
-    case Failure::offset_out_of_range: return what + ": it reads " + format_number(mmhg) + " mmHg at zero gauge (calibration.max_offset_mmhg)";
-    case Failure::stuck: return what + ": it rose " + format_number(mmhg) + " mmHg while the bench rose to the hold pressure (stuck, or its line is disconnected)";
-    case Failure::span_out_of_range: return what + ": its span is off by " + format_number(100.0 * r.failure_value) + " % (calibration.max_span_error)";
-    case Failure::pressure_not_reached: return what + ": Tank 1 stayed " + format_number(mmhg) + " mmHg below the hold pressure (no supply, or a large leak)";
-    case Failure::leak: return what + ": its pressure moved " + format_number(mmhg) + " mmHg during the hold (a leak: a valve seat or a fitting)";
-    case Failure::zero_moved: return what + ": its zero moved " + format_number(mmhg) + " mmHg between the two zero windows (the transducer drifts, or the liquid moved)";
+    case Failure::unstable: return what + ": its reading moved " + mmhg + " mmHg within a window (the bench was not at rest, or the transducer drifts)";
+    case Failure::noisy: return what + ": its scatter is " + mmhg + " mmHg, far above the configured noise";
+    case Failure::offset_out_of_range: return what + ": it reads " + mmhg + " mmHg at zero gauge (calibration.max_offset_mmhg)";
+    case Failure::stuck: return what + ": it rose " + mmhg + " mmHg while the bench rose to the hold pressure (stuck, or its line is disconnected)";
+    case Failure::span_out_of_range: return what + ": its span is off by " + two_decimals(100.0 * r.failure_value) + " % (calibration.max_span_error)";
+    case Failure::pressure_not_reached: return what + ": Tank 1 stayed " + mmhg + " mmHg below the hold pressure (no supply, or a large leak)";
+    case Failure::leak: return what + ": the joined gas spaces fell during the hold, this channel the most (" + mmhg + " mmHg): a leak — a valve seat or a fitting";
+    case Failure::zero_moved: return what + ": its zero moved " + mmhg + " mmHg between the two zero windows (the transducer drifts, or the liquid moved)";
     case Failure::fault: return what + ": the supervisor latched a fault";
     case Failure::stopped: return what + ": a stop command ended it";
     case Failure::none: break;

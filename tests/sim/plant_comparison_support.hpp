@@ -57,7 +57,7 @@ inline PlantComparison compare_with_reference(const Scenario& s, const PlantOpti
   PlantComparison c;
   std::chrono::steady_clock::duration wall{};
   for (long k = 0; k < periods; ++k) {
-    const DriveStep d = drive->step(k, sensors.sample(reference.pressures()));
+    const DriveStep d = drive->step(k, sensors.sample(reference.pressures(), double(k) * s.control_period_s));
     reference.advance(d.conductances, s.control_period_s);
     const auto started = std::chrono::steady_clock::now();
     plant.advance(d.conductances, s.control_period_s);

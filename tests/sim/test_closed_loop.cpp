@@ -143,7 +143,10 @@ TEST(ClosedLoop, HeartRateSweepRaisesCardiacOutputAndNotStrokeVolume) {
   for (std::size_t i = 1; i < runs.size(); ++i) {
     EXPECT_GT(runs[i].co_l_min, runs[i - 1].co_l_min) << rates[i] << " bpm";
     if (rates[i] > 60) {
-      EXPECT_LE(runs[i].sv_ml, runs[i - 1].sv_ml) << rates[i] << " bpm";
+      // Not above: within 0.001 ml, the plant integrator's own V_LV error
+      // against CVODE at rtol 1e-10 (≤ 2.4e-4 ml, docs/performance.md);
+      // at 60 and 75 bpm the loop tracks V_ref's swing to that level.
+      EXPECT_LE(runs[i].sv_ml, runs[i - 1].sv_ml + 1e-3) << rates[i] << " bpm";
     }
   }
   EXPECT_LT(runs.back().sv_ml, runs[2].sv_ml) << "at 120 bpm the swing must have shrunk";

@@ -226,7 +226,7 @@ TEST(SensorCalibration, ALeakDuringTheHoldIsNamed) {
   for (const char* leak : {"[0,0,4e-9,0,0,0,0]", "[0,0,0,0,0,2e-9,0]", "[0,0,0,0,0,0,2e-9]"}) {
     std::uint8_t channel = calibration::kNoChannel;
     const Failure f = failure_of(pv_with({}, true, {std::string("plant.valve_leak_kg_per_pa_s=") + leak}), channel);
-    EXPECT_TRUE(f == Failure::leak || f == Failure::zero_moved) << leak << ": " << calibration::to_string(f);
+    EXPECT_EQ(f, Failure::leak) << leak << ": " << calibration::to_string(f);
     EXPECT_NE(channel, calibration::kNoChannel) << leak;
   }
 }
@@ -236,7 +236,7 @@ TEST(SensorCalibration, ATransducerDriftingDuringItIsNamed) {
   const std::string event = "sensors.drift_mmhg_per_min=[0,0,0,0,6,0,0]";  // 1 mmHg over the calibration
   std::uint8_t channel = calibration::kNoChannel;
   const Failure f = failure_of(pv_with(none, true, {event}), channel);
-  EXPECT_TRUE(f == Failure::zero_moved || f == Failure::unstable) << calibration::to_string(f);
+  EXPECT_EQ(f, Failure::zero_moved) << calibration::to_string(f);
   EXPECT_EQ(channel, layout::kAoPressure);
 }
 

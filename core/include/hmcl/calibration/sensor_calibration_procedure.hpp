@@ -255,10 +255,15 @@ class SensorCalibrationProcedure {
     return period_in_phase_ >= window_periods_;
   }
 
-  // The window's means; false (and failed) if a channel was missing, moved or noisy.
-  [[gnu::cold, gnu::noinline]] bool window_reading(const io::SensorCalibration<T>& sensors, const std::array<T, layout::kPressureChannelCount>& sigma_pa,
-                      WindowReading<T>& out, Failure moved = Failure::unstable) {
+  // The window's means; false (and failed) if a channel was missing, moved or
+  // noisy. A reading that moved names the channel that moved most (in the
+  // hold every gas space is joined, so a leak lowers them all alike: the
+  // channel named need not be the leaking cushion's).
+  [[gnu::cold, gnu::noinline]] bool window_reading(const io::SensorCalibration<T>& sensors,
+                                                   const std::array<T, layout::kPressureChannelCount>& sigma_pa,
+                                                   WindowReading<T>& out, Failure moved = Failure::unstable) {
     const std::uint32_t n_first = window_periods_ / 2, n_second = window_periods_ - n_first;
+    int most_moved = -1;
     for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
       if (!enabled(sensors, ch)) continue;
       if (sums_.usable[ch] != window_periods_) {
@@ -277,11 +282,18 @@ class SensorCalibrationProcedure {
       out.mean_pa[ch] = line.offset_pa + line.gain_pa_per_count * mean_counts;
       out.change_pa[ch] = line.gain_pa_per_count * (second - first);
       out.sigma_pa[ch] = line.gain_pa_per_count * sqrt_nonnegative(variance_counts);
-      if (!(abs(out.change_pa[ch]) <= settings_.max_reading_change_pa)) {
-        fail(moved, std::uint8_t(ch), out.change_pa[ch]);
-        return false;
+      if (!(abs(out.change_pa[ch]) <= settings_.max_reading_change_pa) &&
+          (most_moved < 0 || !(abs(out.change_pa[ch]) <= abs(out.change_pa[most_moved])))) {
+        most_moved = ch;
       }
-      if (!(out.sigma_pa[ch] <= T(kMaxNoiseFactor) * sigma_pa[ch])) {
+    }
+    if (most_moved >= 0) {
+      fail(moved, std::uint8_t(most_moved), out.change_pa[most_moved]);
+      return false;
+    }
+    // Scatter only of readings that held still (a ramp is scatter too).
+    for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
+      if (enabled(sensors, ch) && !(out.sigma_pa[ch] <= T(kMaxNoiseFactor) * sigma_pa[ch])) {
         fail(Failure::noisy, std::uint8_t(ch), out.sigma_pa[ch]);
         return false;
       }
