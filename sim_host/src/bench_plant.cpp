@@ -41,6 +41,7 @@ void check(int flag, const char* call, double t) {
 struct BenchPlant::Impl {
   model::BenchParameters<double> bench;
   PlantOptions options;
+  std::array<double, model::kLiquidTankCount> liquid_leak_m3_per_s{};
   int zeta_offset = -1;     // ζ_m, ζ_a
   int integral_offset = -1;  // 7 gas + 3 liquid
   int size = kStateSize;
@@ -136,12 +137,24 @@ struct BenchPlant::Impl {
     return {theta(kMitral, options.mitral), theta(kAortic, options.aortic)};
   }
 
+  // Liquid leaking out of the loop (a scenario fault, set_liquid_leak): a
+  // constant outflow from each leaking tank while it holds liquid; nothing
+  // else in the equations changes, so everything else stays conserved.
+  BenchState<double> liquid_leak_rate(const BenchState<double>& x) const {
+    BenchState<double> rate = BenchState<double>::Zero();
+    for (int t = 0; t < model::kLiquidTankCount; ++t) {
+      const int liquid = model::kLiquidTanks[t].liquid_volume;
+      if (x[liquid] > 0.0) rate[liquid] = -liquid_leak_m3_per_s[std::size_t(t)];
+    }
+    return rate;
+  }
+
   void rhs(double time, const double* v, double* dv) const {
     const BenchState<double> x = bench_state(v);
     const auto p = model::bench_pressures(bench, x);
     const auto g = conductances_at(time);
     const auto flows = model::bench_flows(bench, p, g, opening(v));
-    Eigen::Map<BenchState<double>>{dv} = model::bench_state_rate(flows);
+    Eigen::Map<BenchState<double>>{dv} = model::bench_state_rate(flows) + liquid_leak_rate(x);
     if (zeta_offset >= 0) {
       dv[zeta_offset + kMitral] =
           model::mynard_opening_rate(options.mitral, v[zeta_offset + kMitral], model::mitral_forward_pa(p));
@@ -324,6 +337,7 @@ struct BenchPlant::Impl {
     BenchState<double> rate;
     std::array<double, 2> forward;  // ΔP of the mitral and aortic valves
     model::BenchFlows<double> flows;
+    BenchState<double> leak;  // liquid_leak_rate of the stage's state
   };
 
   // Pressures and ΔP of a stage's state; false if the state is outside the model.
@@ -333,6 +347,7 @@ struct BenchPlant::Impl {
     if (!physical(v)) return false;
     p = model::bench_pressures(bench, x);
     st.forward = {model::mitral_forward_pa(p), model::aortic_forward_pa(p)};
+    st.leak = liquid_leak_rate(x);
     return true;
   }
 
@@ -340,7 +355,7 @@ struct BenchPlant::Impl {
                   Stage& st) const {
     const HeartValveOpening<double> theta{theta_of(kMitral, zeta[kMitral]), theta_of(kAortic, zeta[kAortic])};
     st.flows = model::bench_flows(bench, p, conductances_at(time), theta);
-    st.rate = model::bench_state_rate(st.flows);
+    st.rate = model::bench_state_rate(st.flows) + st.leak;
   }
 
   // One RK4 step of length h from y0 (the layout of `fixed`) into y1.
@@ -691,6 +706,18 @@ void BenchPlant::set_resistances(double mitral, double aortic, double systemic) 
   s.bench.mitral_resistance_pa_s_per_m3 = mitral;
   s.bench.aortic_resistance_pa_s_per_m3 = aortic;
   s.bench.systemic_resistance_pa_s_per_m3 = systemic;
+  s.restart_pending = true;
+}
+
+void BenchPlant::set_compressor_pressure(double absolute_pa) {
+  Impl& s = *impl_;
+  s.bench.compressor_pressure_pa = absolute_pa;
+  s.restart_pending = true;
+}
+
+void BenchPlant::set_liquid_leak(int tank, double m3_per_s) {
+  Impl& s = *impl_;
+  s.liquid_leak_m3_per_s[std::size_t(tank)] = m3_per_s;
   s.restart_pending = true;
 }
 

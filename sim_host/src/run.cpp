@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -298,7 +299,27 @@ class ActuatorModel {
       : characteristic_(valve_characteristic<double>(s.valves)),
         drives_(valve_drives<double>(s)),
         map_error_(1.0 + s.plant_mismatch.valve_map_error_percent / 100.0),
-        leak_(s.plant_mismatch.valve_leak_kg_per_pa_s) {}
+        leak_(s.plant_mismatch.valve_leak_kg_per_pa_s),
+        g_max_(s.g_max) {
+    stuck_.fill(kNotStuck);
+  }
+
+  // A valve stuck (a scenario fault): its true conductance is g_max (open)
+  // or 0 (closed) whatever its code, from now on.
+  void stick(int valve, bool open) { stuck_[std::size_t(valve)] = open ? g_max_[valve] : 0.0; }
+  // A gas leak of tank t to atmosphere (a scenario fault): in parallel with
+  // the tank's vent, which also leads to atmosphere.
+  void add_gas_leak(int tank, double kg_per_pa_s) { fault_leak_[std::size_t(vent_of(tank))] += kg_per_pa_s; }
+
+  // What the bench passes for what the controller asked (codes or an open
+  // loop's conductances): the faults applied on top.
+  void apply_faults(model::GasConductances<double>& g) const {
+    for (int v = 0; v < layout::kGasValveCount; ++v) {
+      const auto i = std::size_t(v);
+      if (!std::isnan(stuck_[i])) g[v] = stuck_[i];
+      g[v] += fault_leak_[i];
+    }
+  }
 
   model::GasConductances<double> conductances(const model::BenchParameters<double>& bench,
                                               const model::BenchPressures<double>& p,
@@ -316,8 +337,15 @@ class ActuatorModel {
  private:
   io::ValveCharacteristic<double> characteristic_;
   std::array<io::ValveDrive<double>, layout::kGasValveCount> drives_;
+  static constexpr double kNotStuck = std::numeric_limits<double>::quiet_NaN();
+  static int vent_of(int tank) {
+    return tank == model::kLvTank ? model::kLvVentValve : tank == model::kAoTank ? model::kAoVentValve : model::kLaVentValve;
+  }
   double map_error_;  // the valves as built pass this times what the map says
   std::array<double, 7> leak_;  // and this much when shut
+  model::GasConductances<double> g_max_;
+  std::array<double, 7> stuck_{};  // a stuck valve's conductance, or kNotStuck
+  std::array<double, 7> fault_leak_{};  // leaks the fault events added
 };
 
 // The longest a calibration may take (its phases add up to 13.5 s) before
@@ -416,7 +444,7 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
   if (csv.failed()) throw RunError("cannot write CSV '" + csv.path() + "'");
   if (csv.get()) std::fputs(csv_header().c_str(), csv.get());
   SummaryAccumulator acc(s.summary_beats, model::total_liquid_volume(s.initial_state()));
-  const ActuatorModel actuators(s);
+  ActuatorModel actuators(s);
   const double atm = s.bench.atmospheric_pressure_pa;
 
   double hr_bpm = s.heart_rate_bpm, r_ao = s.r_ao_dyn_s_cm5 * s.plant_mismatch.r_ao_factor,
@@ -452,6 +480,22 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
         sensors.set_bias_mmhg(e.sensor_channel, e.value);
       } else if (e.kind == ScenarioEvent::Kind::set_sensor_drift) {
         sensors.set_drift_mmhg_per_min(e.sensor_channel, e.value, sensor_clock_s + t);
+      } else if (e.kind == ScenarioEvent::Kind::sensor_open) {
+        sensors.fail(e.sensor_channel, SensorModel::Failure::open);
+      } else if (e.kind == ScenarioEvent::Kind::sensor_short) {
+        sensors.fail(e.sensor_channel, SensorModel::Failure::shorted);
+      } else if (e.kind == ScenarioEvent::Kind::sensor_stuck) {
+        sensors.fail(e.sensor_channel, SensorModel::Failure::stuck);
+      } else if (e.kind == ScenarioEvent::Kind::sensor_noise) {
+        sensors.set_extra_noise_mmhg(e.sensor_channel, e.value);
+      } else if (e.kind == ScenarioEvent::Kind::valve_stuck_open || e.kind == ScenarioEvent::Kind::valve_stuck_closed) {
+        actuators.stick(e.valve, e.kind == ScenarioEvent::Kind::valve_stuck_open);
+      } else if (e.kind == ScenarioEvent::Kind::gas_leak) {
+        actuators.add_gas_leak(e.tank, e.value);
+      } else if (e.kind == ScenarioEvent::Kind::supply_loss) {
+        plant.set_compressor_pressure(atm);
+      } else if (e.kind == ScenarioEvent::Kind::liquid_leak) {
+        plant.set_liquid_leak(e.tank, units::ml_to_m3(e.value));
       } else {
         const auto code = e.command_code;
         const auto result = drive.command(code, float(e.value));
@@ -469,6 +513,7 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
     const AdcSample sample = sensors.sample(p, sensor_clock_s + t);
     DriveStep d = drive.step(k, sample);
     if (d.drives_valve_codes) d.conductances = actuators.conductances(s.bench, p, d.dac_codes);
+    actuators.apply_faults(d.conductances);
     const auto theta = plant.valve_opening();
     const auto flows = model::bench_flows(plant.bench(), p, plant.conductances(), theta);
     const unsigned bench_event = bench_events(plant.bench(), x);

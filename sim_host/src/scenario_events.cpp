@@ -28,6 +28,32 @@ constexpr CommandSpec kEventCommands[] = {
 };
 constexpr const char* kEventResistances[] = {"r_ao_dyn_s_cm5", "r_sys_dyn_s_cm5", "r_mitral_dyn_s_cm5"};
 
+// The fault keys (docs/formats.md "Faults"): `fault.<name>[i]`, i a sensor
+// channel (0..6), a gas valve (0 = g1 .. 6 = g7) or a tank (0 LV, 1 AO, 2 LA);
+// supply_loss has no index. Those with a value take it in (0, max].
+struct FaultSpec {
+  const char* name;
+  ScenarioEvent::Kind kind;
+  int indices;  // how many the brackets may name; 0: no brackets
+  double max_value;  // 0: takes no value
+  const char* unit;
+};
+constexpr FaultSpec kFaults[] = {
+    {"sensor_open", ScenarioEvent::Kind::sensor_open, 7, 0.0, ""},
+    {"sensor_short", ScenarioEvent::Kind::sensor_short, 7, 0.0, ""},
+    {"sensor_stuck", ScenarioEvent::Kind::sensor_stuck, 7, 0.0, ""},
+    {"sensor_noise_mmhg", ScenarioEvent::Kind::sensor_noise, 7, 100.0, " mmHg"},
+    {"valve_stuck_open", ScenarioEvent::Kind::valve_stuck_open, 7, 0.0, ""},
+    {"valve_stuck_closed", ScenarioEvent::Kind::valve_stuck_closed, 7, 0.0, ""},
+    {"supply_loss", ScenarioEvent::Kind::supply_loss, 0, 0.0, ""},
+    {"gas_leak_kg_per_pa_s", ScenarioEvent::Kind::gas_leak, 3, 1e-6, " kg/(Pa s)"},
+    {"liquid_leak_ml_per_s", ScenarioEvent::Kind::liquid_leak, 3, 100.0, " ml/s"},
+};
+constexpr const char* kFaultList =
+    "fault.sensor_open[0..6], fault.sensor_short[0..6], fault.sensor_stuck[0..6], fault.sensor_noise_mmhg[0..6], "
+    "fault.valve_stuck_open[0..6], fault.valve_stuck_closed[0..6], fault.supply_loss, "
+    "fault.gas_leak_kg_per_pa_s[0..2], fault.liquid_leak_ml_per_s[0..2]";
+
 }  // namespace
 
 std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
@@ -82,7 +108,38 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
     constexpr std::string_view kBias = "sensors.bias_mmhg[";
     constexpr std::string_view kDrift = "sensors.drift_mmhg_per_min[";
     const bool bias = set.rfind(kBias, 0) == 0, drift = set.rfind(kDrift, 0) == 0;
-    if (bias || drift) {
+    if (set.rfind("fault.", 0) == 0) {
+      const std::string rest = set.substr(6);
+      const FaultSpec* spec = nullptr;
+      int index = 0;
+      for (const auto& f : kFaults) {
+        const std::string name = f.name;
+        if (rest.rfind(name, 0) != 0) continue;
+        const std::string tail = rest.substr(name.size());
+        const bool no_index = f.indices == 0 && tail.empty();
+        const bool one_index = f.indices > 0 && tail.size() == 3 && tail[0] == '[' && tail[2] == ']' &&
+                               tail[1] >= '0' && tail[1] < char('0' + f.indices);
+        if (no_index || one_index) {
+          spec = &f;
+          index = one_index ? tail[1] - '0' : 0;
+        }
+      }
+      if (!spec) {
+        throw ConfigError(at + ".set", "key '" + at + ".set' = '" + set + "' is not one of: " + kFaultList);
+      }
+      ev.kind = spec->kind;
+      ev.sensor_channel = ev.valve = ev.tank = index;
+      if (spec->max_value > 0.0) {
+        std::string range = "(0, ";
+        range += format_number(spec->max_value);
+        range += ']';
+        range += spec->unit;
+        const double max = spec->max_value;
+        ev.value = required_value([max](double v) { return v > 0.0 && v <= max; }, range);
+      } else if (e.contains("value")) {
+        throw ConfigError(at + ".value", "key '" + at + ".value': " + set + " takes no value (the fault is on from t_s)");
+      }
+    } else if (bias || drift) {
       // "sensors.bias_mmhg[i]": one transducer's offset becomes value (mmHg);
       // "sensors.drift_mmhg_per_min[i]": it drifts at value from then on.
       const std::string_view prefix = bias ? kBias : kDrift;
@@ -104,7 +161,7 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
       if (!known) {
         throw ConfigError(at + ".set", "key '" + at + ".set' = '" + ev.resistance_key +
                                            "' is not one of: r_ao_dyn_s_cm5, r_sys_dyn_s_cm5, r_mitral_dyn_s_cm5, "
-                                           "sensors.bias_mmhg[0..6], sensors.drift_mmhg_per_min[0..6]");
+                                           "sensors.bias_mmhg[0..6], sensors.drift_mmhg_per_min[0..6], " + kFaultList);
       }
       ev.value = required_value([](double v) { return v > 0.0 && v <= 1.0e6; }, "(0, 1e6]");
     } else {

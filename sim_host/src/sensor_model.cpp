@@ -14,7 +14,8 @@ SensorModel::SensorModel(const SensorSettings& settings, double atmospheric_pres
                     double((1 << settings.adc_bits) - 1)),
       offset_pa_(units::mmhg_to_pa(settings.range_min_mmhg)),
       full_scale_((1 << settings.adc_bits) - 1),
-      rng_(seed) {}
+      rng_(seed),
+      fault_rng_(seed ^ 0x9E3779B97F4A7C15ull) {}
 
 void SensorModel::set_drift_mmhg_per_min(int channel, double rate, double t_s) {
   const auto i = static_cast<std::size_t>(channel);
@@ -37,9 +38,19 @@ AdcSample SensorModel::sample(const model::BenchPressures<double>& absolute_pa, 
     // does not change the noise the others see for the same seed.
     const double noise_pa = units::mmhg_to_pa(settings_.noise_mmhg) * unit_normal_(rng_);
     if (!settings_.enabled[ch]) continue;
-    const double gauge_pa = reading_pa(ch, absolute_pa[ch] - atmospheric_pa_, t_s) + noise_pa;
+    const auto i = static_cast<std::size_t>(ch);
+    const double burst_pa =
+        extra_noise_mmhg_[i] > 0.0 ? units::mmhg_to_pa(extra_noise_mmhg_[i]) * fault_normal_(fault_rng_) : 0.0;
+    const double gauge_pa = reading_pa(ch, absolute_pa[ch] - atmospheric_pa_, t_s) + noise_pa + burst_pa;
     const double counts = std::nearbyint((gauge_pa - offset_pa_) / pa_per_count_);
-    out.counts[ch] = static_cast<std::uint16_t>(std::clamp(counts, 0.0, double(full_scale_)));
+    const auto healthy = static_cast<std::uint16_t>(std::clamp(counts, 0.0, double(full_scale_)));
+    switch (failure_[i]) {
+      case Failure::none: out.counts[ch] = healthy; break;
+      case Failure::open: out.counts[ch] = 0; break;
+      case Failure::shorted: out.counts[ch] = static_cast<std::uint16_t>(full_scale_); break;
+      case Failure::stuck: out.counts[ch] = last_counts_[i]; break;
+    }
+    last_counts_[i] = out.counts[ch];
     out.valid_mask = static_cast<std::uint8_t>(out.valid_mask | (1u << ch));
   }
   return out;

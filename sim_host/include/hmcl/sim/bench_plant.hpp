@@ -73,6 +73,14 @@ class BenchPlant {
   // the next period, with the multistep history restarted.
   void set_resistances(double mitral_pa_s_per_m3, double aortic_pa_s_per_m3, double systemic_pa_s_per_m3);
 
+  // The compressor's pressure changed (a scenario fault: the supply lost
+  // drops it to atmospheric); takes effect at the next period.
+  void set_compressor_pressure(double absolute_pa);
+
+  // Liquid leaks out of tank `tank` (0 LV, 1 AO, 2 LA) at this rate while
+  // it holds any (a scenario fault); takes effect at the next period.
+  void set_liquid_leak(int tank, double m3_per_s);
+
   // Integrates over one control period with the commanded conductances.
   // Throws std::runtime_error naming the time if the integration fails.
   void advance(const model::GasConductances<double>& commanded, double period_s);

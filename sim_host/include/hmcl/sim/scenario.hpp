@@ -92,11 +92,18 @@ struct CalibrationRun {
 // arrives as it would over the serial link.
 struct ScenarioEvent {
   double t_s = 0.0;
-  enum class Kind { set_resistance, set_sensor_bias, set_sensor_drift, command } kind = Kind::command;
+  enum class Kind {
+    set_resistance, set_sensor_bias, set_sensor_drift, command,
+    // Faults (the `fault.` keys, docs/formats.md "Faults"): the bench changes, the controller is not told.
+    sensor_open, sensor_short, sensor_stuck, sensor_noise, valve_stuck_open, valve_stuck_closed, supply_loss,
+    gas_leak, liquid_leak,
+  } kind = Kind::command;
   std::string resistance_key;  // r_ao_dyn_s_cm5, r_sys_dyn_s_cm5 or r_mitral_dyn_s_cm5
   // set_sensor_bias: sensors.bias_mmhg[channel] becomes value; set_sensor_drift:
   // sensors.drift_mmhg_per_min[channel] does, from then on
   int sensor_channel = 0;
+  int valve = 0;  // valve_stuck_*: the gas valve, 0 = g1 … 6 = g7
+  int tank = 0;   // gas_leak, liquid_leak: 0 LV, 1 AO, 2 LA
   control::CommandCode command_code = control::CommandCode::start;
   double value = 0.0;
   std::string name;            // "events[i]", for messages

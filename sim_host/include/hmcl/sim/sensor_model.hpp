@@ -32,6 +32,13 @@ class SensorModel {
   // A transducer starts drifting at `rate` from t_s on (a scenario event);
   // the offset it drifted to so far stays.
   void set_drift_mmhg_per_min(int channel, double rate, double t_s);
+  // A transducer that fails (scenario fault events): from now on it reads
+  // the bottom rail (open: its line or supply broken), the top rail (short)
+  // or holds its last counts (stuck); or it gets extra Gaussian noise of
+  // `mmhg` σ on top of the configured noise (a burst: a loose connector).
+  enum class Failure : std::uint8_t { none, open, shorted, stuck };
+  void fail(int channel, Failure failure) { failure_[static_cast<std::size_t>(channel)] = failure; }
+  void set_extra_noise_mmhg(int channel, double mmhg) { extra_noise_mmhg_[static_cast<std::size_t>(channel)] = mmhg; }
   // What channel `channel` reads, before noise and the ADC, for a true gauge pressure.
   double reading_pa(int channel, double gauge_pa, double t_s) const;
 
@@ -50,6 +57,13 @@ class SensorModel {
   double offset_pa_;
   int full_scale_;
   std::mt19937_64 rng_;
+  std::array<Failure, 7> failure_{};
+  std::array<double, 7> extra_noise_mmhg_{};
+  std::array<std::uint16_t, 7> last_counts_{};  // what a stuck channel holds
+  // Its own generator: a noise burst must not change the noise every other
+  // channel sees for the same seed.
+  std::mt19937_64 fault_rng_;
+  std::normal_distribution<double> fault_normal_{0.0, 1.0};  // (a distribution caches draws: one per generator)
   std::normal_distribution<double> unit_normal_{0.0, 1.0};
 };
 
