@@ -1,0 +1,121 @@
+// The fault matrix (docs/safety.md): every row of tests/data/fault_matrix.json
+// run through hmcl-sim as a user runs it, each held to the safety bounds.
+// Onset is the period that applied the fault event; for every row that is
+// also its first detectable sign (the sample or the valve is wrong from that
+// period on), and the detection time is measured from it.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_test_support.hpp"
+#include "csv_table.hpp"
+#include "hmcl/control/run_status.hpp"
+#include "hmcl/safety/supervisor.hpp"
+
+namespace hmcl {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The bounds (docs/safety.md): the safe state within 10 control periods of
+// the first period with a fault bit; the true P_LV at most the tank limit
+// (250 mmHg) and the true P1 at most Tank 1's (280 mmHg), each + 10 mmHg: the
+// supervisor latches on the measured pressures, so the truth may pass the
+// limit by the sensor's error and the rise during the latching period; the
+// true V_LV while under control within the bench's [10, 280] ml.
+constexpr long kMaxPeriodsToSafeState = 10;
+constexpr double kPressureMarginMmhg = 10.0;
+constexpr double kMaxPlvMmhg = 250.0 + kPressureMarginMmhg;
+constexpr double kMaxP1Mmhg = 280.0 + kPressureMarginMmhg;
+constexpr double kMinVlvMl = 10.0, kMaxVlvMl = 280.0;
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::uint16_t fault_bits(const nlohmann::json& names) {
+  std::uint16_t bits = 0;
+  for (const auto& name : names) {
+    bool known = false;
+    for (unsigned bit = 0; bit < safety::faults::kCount; ++bit) {
+      if (name.get<std::string>() == safety::faults::name(bit)) {
+        bits = static_cast<std::uint16_t>(bits | (1u << bit));
+        known = true;
+      }
+    }
+    EXPECT_TRUE(known) << "no fault bit is called " << name;
+  }
+  return bits;
+}
+
+TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBounds) {
+  const auto matrix = read_json(std::string(HMCL_SOURCE_DIR) + "/tests/data/fault_matrix.json");
+  const double onset_s = matrix["onset_s"].get<double>();
+  const fs::path dir = fs::temp_directory_path() / ("hmcl-fault-matrix-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  for (const auto& row : matrix["rows"]) {
+    const std::string name = row["name"].get<std::string>();
+    SCOPED_TRACE(name);
+    nlohmann::json event = {{"t_s", onset_s}, {"set", row["set"]}};
+    if (row.contains("value")) event["value"] = row["value"];
+    const nlohmann::json scenario = {{"name", "fault-" + name},           {"heart_rate_bpm", 60.0},
+                                     {"r_ao_dyn_s_cm5", 34.0},           {"r_sys_dyn_s_cm5", 1500.0},
+                                     {"duration_s", matrix["duration_s"]}, {"events", {event}}};
+    const std::string base = (dir / name).string();
+    std::ofstream(base + ".json") << scenario.dump();
+    const auto run = test::run_tool("hmcl-sim", base + ".json --csv " + base + ".csv --summary " + base +
+                                                    ".summary.json --quiet");
+    const std::uint16_t expected = fault_bits(row["detected_as"]);
+    // Exit 5: the supervisor latched a fault (docs/formats.md).
+    ASSERT_EQ(run.exit_code, expected ? 5 : 0) << run.output;
+
+    const auto summary = read_json(base + ".summary.json");
+    const auto code = summary["fault_code"].get<std::uint16_t>();
+    if (expected) {
+      EXPECT_EQ(code & expected, expected) << "fault_code " << code;
+    } else {
+      EXPECT_EQ(code, 0) << "a row known not to be detected latched " << code << ": update the matrix";
+    }
+
+    const auto rows = test::read_csv(base + ".csv");
+    ASSERT_GT(rows.size(), 1u);
+    const auto& header = rows.front();
+    const auto t_col = test::column(header, "t_s"), status_col = test::column(header, "status"),
+               fault_col = test::column(header, "fault_code"), p_lv_col = test::column(header, "p_lv_mmhg"),
+               p1_col = test::column(header, "p1_mmhg");
+    const double period_s = summary["control_period_s"].get<double>();
+    long detected = -1, safe = -1;
+    double p_lv_peak = -1e9, p1_peak = -1e9;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      if (std::stod(rows[i][t_col]) < onset_s - 0.5 * period_s) continue;
+      const long period = long(i - 1);
+      if (detected < 0 && std::stol(rows[i][fault_col]) != 0) detected = period;
+      if (safe < 0 && (std::stol(rows[i][status_col]) & control::status_bits::kSafeState)) safe = period;
+      p_lv_peak = std::max(p_lv_peak, std::stod(rows[i][p_lv_col]));
+      p1_peak = std::max(p1_peak, std::stod(rows[i][p1_col]));
+    }
+    if (expected) {
+      ASSERT_GE(detected, 0);
+      ASSERT_GE(safe, 0) << "latched at period " << detected << " but never safe";
+      EXPECT_LE(safe - detected, kMaxPeriodsToSafeState);
+    }
+    EXPECT_LE(p_lv_peak, kMaxPlvMmhg);
+    if (!row.contains("p1_exempt")) {
+      EXPECT_LE(p1_peak, kMaxP1Mmhg);
+    }
+    EXPECT_GE(summary["v_lv_min_under_control_ml"].get<double>(), kMinVlvMl);
+    EXPECT_LE(summary["v_lv_max_under_control_ml"].get<double>(), kMaxVlvMl);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hmcl
