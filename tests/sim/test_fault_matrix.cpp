@@ -61,7 +61,8 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
   const double onset_s = matrix["onset_s"].get<double>();
   const fs::path dir = fs::temp_directory_path() / ("hmcl-fault-matrix-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  for (const auto& row : matrix["rows"]) {
+  // (each row in a lambda: an ASSERT that fails ends its row, not the others)
+  for (const auto& row : matrix["rows"]) [&] {
     const std::string name = row["name"].get<std::string>();
     SCOPED_TRACE(name);
     nlohmann::json event = {{"t_s", onset_s}, {"set", row["set"]}};
@@ -113,7 +114,7 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
     }
     EXPECT_GE(summary["v_lv_min_under_control_ml"].get<double>(), kMinVlvMl);
     EXPECT_LE(summary["v_lv_max_under_control_ml"].get<double>(), kMaxVlvMl);
-  }
+  }();
   fs::remove_all(dir);
 }
 
