@@ -39,12 +39,6 @@ const char* status_bit_name(std::uint16_t mask) { return telemetry::status_bits:
 
 }  // namespace
 
-std::string calibration_failure_text(const calibration::CalibrationReport<double>& c) {
-  std::string text = calibration::to_string(c.failure);
-  if (c.channel < layout::kPressureChannelCount) text += std::string(" on ") + kPressureChannelNames[c.channel];
-  return text;
-}
-
 nlohmann::json calibration_json(const calibration::CalibrationReport<double>& c) {
   const bool ok = c.phase == calibration::Phase::succeeded;
   nlohmann::json j = {{"succeeded", ok},

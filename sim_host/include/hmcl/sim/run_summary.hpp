@@ -98,7 +98,11 @@ struct RunSummary {
 
 // A calibration's failure and the channel it names ("leak on p_lv_gas"),
 // and the whole report as the summary writes it (docs/formats.md).
-std::string calibration_failure_text(const calibration::CalibrationReport<double>& report);
+inline std::string calibration_failure_text(const calibration::CalibrationReport<double>& report) {
+  std::string text = calibration::to_string(report.failure);
+  if (report.channel < layout::kPressureChannelCount) text += std::string(" on ") + kPressureChannelNames[report.channel];
+  return text;
+}
 nlohmann::json calibration_json(const calibration::CalibrationReport<double>& report);
 
 // Streams per-period samples, beat by beat, and reduces the last complete
