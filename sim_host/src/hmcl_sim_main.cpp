@@ -320,8 +320,9 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
     std::printf("  V_LV tracking RMSE %.3f ml   estimate RMSE %.3f ml (raw head difference %.1f ml)\n",
                 r.v_lv_tracking_rmse_ml, r.v_lv_estimate_rmse_ml, r.v_lv_head_difference_rmse_ml);
   }
-  std::printf("  liquid drift %.3g ml   %.1f s simulated in %.2f s (%.0fx real time)\n", r.liquid_volume_drift_ml,
-              r.sim_time_s, r.wall_time_s, r.real_time_factor);
+  // Below 10x (a target in lockstep) with a decimal: "0x" would say nothing.
+  std::printf("  liquid drift %.3g ml   %.1f s simulated in %.2f s (%.*fx real time)\n", r.liquid_volume_drift_ml,
+              r.sim_time_s, r.wall_time_s, r.real_time_factor < 10.0 ? 1 : 0, r.real_time_factor);
   for (const auto& w : r.sweep) {
     std::printf("  sweep %5.0f bpm: %s", w.hr_bpm, fault_mark(w).c_str());
     if (w.beats == 0) {
