@@ -97,11 +97,7 @@ model::BenchState<double> Scenario::initial_state() const {
 model::BenchState<double> Scenario::rest_state() const {
   const double atm = bench.atmospheric_pressure_pa;
   const model::BenchState<double> initial = initial_state();
-  // The tanks' bottoms are joined: at rest the three heads are equal,
-  // H·Σ(1/k_t) = the total liquid.
-  double inverse_head_sum = 0.0;
-  for (int t = 0; t < model::kLiquidTankCount; ++t) inverse_head_sum += 1.0 / bench.head_per_volume(bench.tank(t));
-  const double head_pa = model::total_liquid_volume(initial) / inverse_head_sum;
+  const double head_pa = bench.common_head_pa(model::total_liquid_volume(initial));
   model::BenchState<double> x;
   x[model::kBalanceGasMass] = atm * bench.balance_tank_volume_m3 / bench.rt();
   for (int t = 0; t < model::kLiquidTankCount; ++t) {

@@ -121,7 +121,10 @@ struct CalibrationReport {
 template <typename T>
 class SensorCalibrationProcedure {
  public:
-  bool active() const { return phase_ != Phase::idle && phase_ != Phase::succeeded && phase_ != Phase::failed; }
+  bool active() const {
+    const Phase p = report_.phase;
+    return p != Phase::idle && p != Phase::succeeded && p != Phase::failed;
+  }
   const CalibrationReport<T>& report() const { return report_; }
 
   // The settings hold until the procedure ends (the configuration cannot
@@ -140,12 +143,7 @@ class SensorCalibrationProcedure {
       fail(Failure::channel_missing, model::kBalancePressure, T(0));
       return;
     }
-    // The common head of the stated fill: H·Σ(1/k_t) = V_fill.
-    T inverse_head_sum = T(0);
-    for (int t = 0; t < model::kLiquidTankCount; ++t) {
-      inverse_head_sum += T(1) / bench.head_per_volume(bench.tank(t));
-    }
-    report_.head_pa = settings.total_fill_m3 / inverse_head_sum;
+    report_.head_pa = bench.common_head_pa(settings.total_fill_m3);
     settle_periods_ = periods(kSettleS, control_period_s);
     window_periods_ = periods(kWindowS, control_period_s);
     pressurize_periods_ = periods(kPressurizeS, control_period_s);
@@ -169,7 +167,7 @@ class SensorCalibrationProcedure {
                                  const model::BenchPressures<T>& gauge_pa) {
     ++report_.periods;
     ++period_in_phase_;
-    switch (phase_) {
+    switch (report_.phase) {
       case Phase::settle:
         if (period_in_phase_ >= settle_periods_) enter(Phase::zero);
         break;
@@ -229,7 +227,6 @@ class SensorCalibrationProcedure {
   static bool enabled(const io::SensorCalibration<T>& sensors, int ch) { return (sensors.enabled_mask >> ch) & 1u; }
 
   void enter(Phase p) {
-    phase_ = p;
     report_.phase = p;
     period_in_phase_ = 0;
     sums_ = {};
@@ -363,12 +360,12 @@ class SensorCalibrationProcedure {
                                          const model::BenchPressures<T>& gauge_pa) const {
     using namespace model;
     GasConductances<T> g = GasConductances<T>::Zero();
-    switch (phase_) {
+    switch (report_.phase) {
       case Phase::pressurize:
       case Phase::hold_settle:
       case Phase::hold:
         matched(bench, g_max, g, true);
-        if (phase_ == Phase::pressurize) {
+        if (report_.phase == Phase::pressurize) {
           // On the highest gas reading: a transducer that reads low (stuck,
           // disconnected) cannot drive the bench above P_c.
           T open = (settings_.hold_gauge_pa - highest_gas_rise(gauge_pa)) / T(kSupplyBandPa);
@@ -428,7 +425,6 @@ class SensorCalibrationProcedure {
   static T abs(T v) { return v < T(0) ? -v : v; }
   static T sqrt_nonnegative(T v) { return v > T(0) ? std::sqrt(v) : T(0); }
 
-  Phase phase_ = Phase::idle;
   CalibrationReport<T> report_{};
   WindowSums sums_{};
   WindowReading<T> zero_{}, hold_{}, zero_check_{};

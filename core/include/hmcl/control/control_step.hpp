@@ -149,6 +149,28 @@ model::GasConductances<T> controller_conductances(ControlState<T>& s, const Cont
   return s.report.fbl.conductances;
 }
 
+// The end of every step, whoever chose `wanted`: the valve map turns each
+// conductance into a current and a code at the pressure drop, and back, so
+// the estimator's next prediction uses what the valves do (`full_scale(v)`:
+// valve v at full current whatever the map says); then the latched faults
+// into the outputs.
+template <typename T, typename FullScale>
+void map_valves_and_report(ControlState<T>& s, const ControlConfig<T>& c, const model::GasConductances<T>& wanted,
+                           const model::GasConductances<T>& drop, FullScale full_scale, ValveOutputs<T>& out) {
+  namespace sb = status_bits;
+  for (int v = 0; v < model::kGasValveCount; ++v) {
+    const auto setting = io::valve_setting(c.valve_characteristic, c.valves[v], wanted[v], drop[v], full_scale(v));
+    out.dac_codes[v] = setting.code;
+    out.conductances[v] = setting.conductance;
+  }
+  s.applied = out.conductances;
+  out.fault_code = s.supervisor.latched;
+  if (s.supervisor.latched != 0) out.status |= sb::kFaultLatched;
+  if (s.supervisor.latched & safety::faults::kSensorFaults) out.status |= sb::kSensorFault;
+  if (s.supervisor.latched & safety::faults::kEstimatorDiverged) out.status |= sb::kEstimatorFault;
+  ++s.step_index;
+}
+
 // What the supervisor needs beyond the readings: the liquid balance's
 // verdict on this sample and the tanks' head limits.
 template <typename T>
@@ -195,8 +217,7 @@ template <typename T>
     std::uint8_t channel = calibration::kNoChannel;
     calibration::Failure why = calibration::Failure::fault;
     for (int ch = kPressureChannelCount - 1; ch >= 0; --ch) {
-      const T limit = ch == kBalancePressure ? c.safety.max_balance_gauge_pa : c.safety.max_tank_gauge_pa;
-      if (((r.usable_mask >> ch) & 1u) && gauge[ch] > limit) channel = std::uint8_t(ch);
+      if (((r.usable_mask >> ch) & 1u) && gauge[ch] > safety::pressure_limit_pa(c.safety, ch)) channel = std::uint8_t(ch);
     }
     for (int ch = kPressureChannelCount - 1; ch >= 0; --ch) {
       if (s.supervisor.missing_run[ch] > c.safety.max_missing_steps) {
@@ -209,18 +230,9 @@ template <typename T>
     wanted = s.calibration.step(c.bench, c.sensors, c.sensor_sigma_pa, g_max, sample, gauge);
   }
   out.status |= s.calibration.active() ? sb::kCalibrating : sb::kSafeState;
-  const GasConductances<T> drop = gas_valve_pressure_differences(c.bench, absolute);
-  for (int v = 0; v < kGasValveCount; ++v) {
-    const bool full = !(wanted[v] < g_max[v]);
-    const auto setting = io::valve_setting(c.valve_characteristic, c.valves[v], wanted[v], drop[v], full);
-    out.dac_codes[v] = setting.code;
-    out.conductances[v] = setting.conductance;
-  }
-  s.applied = out.conductances;
-  out.fault_code = s.supervisor.latched;
-  if (s.supervisor.latched != 0) out.status |= sb::kFaultLatched;
-  if (s.supervisor.latched & safety::faults::kSensorFaults) out.status |= sb::kSensorFault;
-  ++s.step_index;
+  // At the measured drops (no estimate); a valve wanted at its maximum at full current.
+  map_valves_and_report(s, c, wanted, gas_valve_pressure_differences(c.bench, absolute),
+                        [&](int v) { return !(wanted[v] < g_max[v]); }, out);
   return out;
 }
 
@@ -304,24 +316,15 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
     out.status |= sb::kSafeState;
   }
 
-  // Valve map: conductance → current → code at the estimated pressure drop,
-  // and back, so the estimator's next prediction uses what the valves do.
-  const GasConductances<T> drop = gas_valve_pressure_differences(c.bench, r.estimated_pressures_pa);
-  for (int v = 0; v < kGasValveCount; ++v) {
-    const auto setting = io::valve_setting(c.valve_characteristic, c.valves[v], wanted[v], drop[v],
-                                           !drive && safety::is_vent(v));  // safe state: vents fully open
-    out.dac_codes[v] = setting.code;
-    out.conductances[v] = setting.conductance;
-    if (!(wanted[v] < g_max[v]) && drive) out.status |= sb::kOutputSaturated;
+  if (drive) {
+    for (int v = 0; v < kGasValveCount; ++v) {
+      if (!(wanted[v] < g_max[v])) out.status |= sb::kOutputSaturated;
+    }
   }
-  s.applied = out.conductances;
-
-  out.fault_code = s.supervisor.latched;
-  if (s.supervisor.latched != 0) out.status |= sb::kFaultLatched;
   if (r.model_disagreement) out.status |= sb::kModelDisagreement;
-  if (s.supervisor.latched & safety::faults::kSensorFaults) out.status |= sb::kSensorFault;
-  if (s.supervisor.latched & safety::faults::kEstimatorDiverged) out.status |= sb::kEstimatorFault;
-  ++s.step_index;
+  // At the estimated pressure drops; in the safe state the vents fully open.
+  detail::map_valves_and_report(s, c, wanted, gas_valve_pressure_differences(c.bench, r.estimated_pressures_pa),
+                                [&](int v) { return !drive && safety::is_vent(v); }, out);
   return out;
 }
 

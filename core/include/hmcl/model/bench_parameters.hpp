@@ -37,6 +37,13 @@ struct BenchParameters {
   T head_per_volume(const LiquidTankGeometry<T>& tank) const {
     return liquid_density_kg_per_m3 * gravity_m_per_s2 / tank.cross_section_m2;
   }
+  // The one head the three tanks settle at holding `total_liquid_m3` with
+  // every gas space vented (their bottoms are joined): H·Σ_t(1/k_t) = V.
+  T common_head_pa(T total_liquid_m3) const {
+    T inverse_head_sum = T(0);
+    for (int t = 0; t < kLiquidTankCount; ++t) inverse_head_sum += T(1) / head_per_volume(tank(t));
+    return total_liquid_m3 / inverse_head_sum;
+  }
 
   template <typename U>
   BenchParameters<U> cast() const {

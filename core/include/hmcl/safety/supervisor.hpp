@@ -122,6 +122,12 @@ struct LiquidBalance {
   }
 };
 
+// The overpressure limit of channel `ch`: Tank 1's, or the tanks'.
+template <typename T>
+T pressure_limit_pa(const SafetyLimits<T>& limits, int ch) {
+  return ch == model::kBalancePressure ? limits.max_balance_gauge_pa : limits.max_tank_gauge_pa;
+}
+
 // A run of consecutive steps with `condition`, saturating at its type's top.
 inline void count_run(std::uint16_t& run, bool condition) {
   run = condition ? static_cast<std::uint16_t>(run + (run < 0xFFFF)) : 0;
@@ -156,8 +162,7 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
     // rises ≈ 14 mmHg per ms; the range ends 50 mmHg above the limit), so it
     // is caught on the way up; a channel found at the top rail is missing.
     if (usable) {
-      const T limit = ch == model::kBalancePressure ? limits.max_balance_gauge_pa : limits.max_tank_gauge_pa;
-      if (in.measured_gauge_pa[ch] > limit) {
+      if (in.measured_gauge_pa[ch] > pressure_limit_pa(limits, ch)) {
         now |= ch == model::kBalancePressure ? faults::kSupplyOverpressure : faults::kOverpressure;
       }
     }
