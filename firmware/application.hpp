@@ -108,7 +108,7 @@ struct ApplicationCounters {
   std::uint32_t configs_applied = 0;
   std::uint32_t configs_rejected = 0;      // complete blobs refused (invalid or not for this board)
   std::uint32_t config_acks_dropped = 0;   // a ConfigAck replaced before it was sent
-  std::uint32_t configs_persisted = 0;     // applied uploads and calibrations written to a flash slot
+  std::uint32_t configs_persisted = 0;     // save_config commands that wrote a flash slot
   std::uint32_t config_persist_failures = 0;  // ... whose write failed (the previous slot stays in effect at boot)
   std::uint32_t samples_received = 0;      // lockstep: SensorSample frames, i.e. periods run
 };
@@ -147,9 +147,10 @@ class Application {
     if constexpr (kAcceptsConfigUploads) config_.calibration = Ctl::sensor_calibration(controller_config_);
   }
 
-  // Before begin(): where an applied upload is written so that it survives a
-  // reset (firmware/config_store.hpp). Without it uploads live in RAM only.
-  void persist_applied_configurations(const ConfigPersistence& persistence) { persistence_ = persistence; }
+  // Before begin(): where save_config writes the configuration in effect so
+  // that it survives a reset (firmware/config_store.hpp). Without it
+  // save_config is refused and uploads live in RAM only.
+  void persist_configurations(const ConfigPersistence& persistence) { persistence_ = persistence; }
 
   // Safe state, controller reset, Hello queued. Call once before the tick starts.
   void begin() {
@@ -332,7 +333,6 @@ class Application {
       frames_.queue_calibration_report(Ctl::calibration_report(state_));
       if (Ctl::take_calibration(state_, controller_config_)) {
         use_configuration(controller_config_, upload_.crc_of(controller_config_), config_.config_status_bits);
-        persist(upload_.staged_blob());  // crc_of left the blob there
       }
     }
   }
@@ -462,6 +462,9 @@ class Application {
                             command.command == telemetry::CommandCode::ping;
       ack.result = harmless ? telemetry::CommandResult::ok : telemetry::CommandResult::rejected_while_faulted;
       ack.value = command.command == telemetry::CommandCode::ping ? command.value : 0.0f;
+    } else if (command.command == telemetry::CommandCode::save_config) {
+      ack.result = save_configuration();
+      ack.value = float(counters_.configs_persisted);
     } else {
       const auto reply = Ctl::apply_command(state_, controller_config_, command.command, command.value);
       ack.result = reply.result;
@@ -493,15 +496,31 @@ class Application {
     use_configuration(decoded, crc, static_cast<std::uint16_t>(status_bits));
     Ctl::reconfigure(state_, controller_config_);  // faults stay latched until clear_faults
     ++counters_.configs_applied;
-    persist(upload_.staged_blob());
   }
 
-  // A configuration now in effect, to the flash slot the next boot reads
-  // (an applied upload, a successful calibration), where the board has one.
-  void persist(std::span<const std::uint8_t> blob) {
-    if (persistence_.store == nullptr) return;
-    if (persistence_.store(persistence_.context, blob)) ++counters_.configs_persisted;
-    else ++counters_.config_persist_failures;
+  // save_config: the configuration in effect (uploaded, calibrated or
+  // booted), re-encoded, to the flash slot the next boot reads. Only while
+  // stopped: a sector erase stalls the core for seconds (the board's
+  // store_configuration), which a run or a calibration cannot wait through.
+  [[gnu::noinline, gnu::cold]] telemetry::CommandResult save_configuration() {
+    if constexpr (kAcceptsConfigUploads) {
+      if (Ctl::running(state_)) {
+        if constexpr (Calibrates<Ctl>) {
+          if (Ctl::calibration_active(state_)) return telemetry::CommandResult::rejected_while_calibrating;
+        }
+        return telemetry::CommandResult::rejected_while_running;
+      }
+      if (persistence_.store == nullptr) return telemetry::CommandResult::rejected_no_storage;
+      (void)upload_.crc_of(controller_config_);  // leaves the blob staged
+      if (persistence_.store(persistence_.context, upload_.staged_blob())) {
+        ++counters_.configs_persisted;
+        return telemetry::CommandResult::ok;
+      }
+      ++counters_.config_persist_failures;
+      return telemetry::CommandResult::write_failed;
+    } else {
+      return telemetry::CommandResult::rejected_no_storage;
+    }
   }
 
   Hardware hw_;

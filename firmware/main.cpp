@@ -98,7 +98,7 @@ int main() {
                                     std::span<const std::uint8_t>{__config_slot_b, hmcl::config::kSlotSize},
                                     board::kDefaultConfigBlob, board::kConfigConstraints);
   static board::ConfigSlotFlash config_flash{__config_slot_a, __config_slot_b};
-  g_app.persist_applied_configurations({&board::store_configuration, &config_flash});
+  g_app.persist_configurations({&board::store_configuration, &config_flash});
   g_app.begin();
   if (fw::g_fault_record.valid()) g_app.report_fault(fw::g_fault_record.to_message());
   if (cause.watchdog()) {

@@ -185,7 +185,11 @@ void control_step_starts_and_drives_the_valves() {
   HMCL_CHECK(first.dac_codes == board::kSafeValveCodes);
   const auto reply = control::apply_command(state, configuration, telemetry::CommandCode::start, 0.0f);
   HMCL_CHECK(reply.result == telemetry::CommandResult::ok);
+  const auto still = sample.counts;
   for (int k = 0; k < 50; ++k) {
+    // The codes flicker as a converter's with noise do (one that repeats a
+    // code for long is a frozen channel: sensor_missing).
+    for (std::size_t ch = 0; ch < still.size(); ++ch) sample.counts[ch] = static_cast<std::uint16_t>(still[ch] + (k & 1));
     const auto out = control::step(state, configuration, sample);
     for (int v = 0; v < layout::kGasValveCount; ++v) {
       HMCL_CHECK(out.dac_codes[static_cast<std::size_t>(v)] <= 4095);

@@ -137,24 +137,32 @@ struct BenchPlant::Impl {
     return {theta(kMitral, options.mitral), theta(kAortic, options.aortic)};
   }
 
-  // Liquid leaking out of the loop (a scenario fault, set_liquid_leak): a
-  // constant outflow from each leaking tank while it holds liquid; nothing
-  // else in the equations changes, so everything else stays conserved.
-  BenchState<double> liquid_leak_rate(const BenchState<double>& x) const {
+  // What leaves the loop other than through its valves: liquid leaking out
+  // (a scenario fault, set_liquid_leak: a constant outflow from each leaking
+  // tank while it holds liquid) and gas through Tank 1's relief valve
+  // (PlantOptions, open above its set pressure). Nothing else in the
+  // equations changes, so everything else stays conserved.
+  BenchState<double> losses_rate(const BenchState<double>& x) const {
     BenchState<double> rate = BenchState<double>::Zero();
     for (int t = 0; t < model::kLiquidTankCount; ++t) {
       const int liquid = model::kLiquidTanks[t].liquid_volume;
       if (x[liquid] > 0.0) rate[liquid] = -liquid_leak_m3_per_s[std::size_t(t)];
     }
+    const double above_set_pa = balance_pressure_pa(x) - relief_opens_at_pa();
+    if (above_set_pa > 0.0) rate[model::kBalanceGasMass] = -options.relief_valve_kg_per_pa_s * above_set_pa;
     return rate;
   }
+  double balance_pressure_pa(const BenchState<double>& x) const {
+    return x[model::kBalanceGasMass] * bench.rt() / bench.balance_tank_volume_m3;
+  }
+  double relief_opens_at_pa() const { return bench.atmospheric_pressure_pa + options.relief_valve_gauge_pa; }
 
   void rhs(double time, const double* v, double* dv) const {
     const BenchState<double> x = bench_state(v);
     const auto p = model::bench_pressures(bench, x);
     const auto g = conductances_at(time);
     const auto flows = model::bench_flows(bench, p, g, opening(v));
-    Eigen::Map<BenchState<double>>{dv} = model::bench_state_rate(flows) + liquid_leak_rate(x);
+    Eigen::Map<BenchState<double>>{dv} = model::bench_state_rate(flows) + losses_rate(x);
     if (zeta_offset >= 0) {
       dv[zeta_offset + kMitral] =
           model::mynard_opening_rate(options.mitral, v[zeta_offset + kMitral], model::mitral_forward_pa(p));
@@ -180,6 +188,10 @@ struct BenchPlant::Impl {
     const model::StateMatrix<double> df_dx = df_dp * dp_dx;
     for (int r = 0; r < kStateSize; ++r)
       for (int c = 0; c < kStateSize; ++c) SM_ELEMENT_D(J, r, c) = df_dx(r, c);
+    if (balance_pressure_pa(x) > relief_opens_at_pa()) {
+      SM_ELEMENT_D(J, model::kBalanceGasMass, model::kBalanceGasMass) -=
+          options.relief_valve_kg_per_pa_s * bench.rt() / bench.balance_tank_volume_m3;
+    }
 
     const auto p = model::bench_pressures(bench, x);
     const double forward[2] = {model::mitral_forward_pa(p), model::aortic_forward_pa(p)};
@@ -337,7 +349,7 @@ struct BenchPlant::Impl {
     BenchState<double> rate;
     std::array<double, 2> forward;  // ΔP of the mitral and aortic valves
     model::BenchFlows<double> flows;
-    BenchState<double> leak;  // liquid_leak_rate of the stage's state
+    BenchState<double> leak;  // losses_rate of the stage's state
   };
 
   // Pressures and ΔP of a stage's state; false if the state is outside the model.
@@ -347,7 +359,7 @@ struct BenchPlant::Impl {
     if (!physical(v)) return false;
     p = model::bench_pressures(bench, x);
     st.forward = {model::mitral_forward_pa(p), model::aortic_forward_pa(p)};
-    st.leak = liquid_leak_rate(x);
+    st.leak = losses_rate(x);
     return true;
   }
 

@@ -233,6 +233,10 @@ std::string fault_list(const hmcl::sim::RunSummary& r) {
   for (unsigned bit = 0; bit < hmcl::safety::faults::kCount; ++bit) {
     if (!(r.fault_code & (1u << bit))) continue;
     names += (names.empty() ? "" : ", ") + std::string(hmcl::safety::faults::name(bit));
+    if ((1u << bit) == hmcl::safety::faults::kGasImbalance) {
+      const auto spaces = r.gas_imbalance_spaces();
+      for (std::size_t i = 0; i < spaces.size(); ++i) names += (i == 0 ? " in " : " and ") + std::string(spaces[i]);
+    }
     if ((1u << bit) != hmcl::safety::faults::kSensorImplausible) continue;
     const auto channels = r.implausible_channels();
     for (std::size_t i = 0; i < channels.size(); ++i) names += (i == 0 ? " on " : " and ") + std::string(channels[i]);

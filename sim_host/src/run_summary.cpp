@@ -73,6 +73,14 @@ std::optional<AuthorityLimit> RunSummary::authority_limit() const {
   return largest;
 }
 
+std::vector<const char*> RunSummary::gas_imbalance_spaces() const {
+  std::vector<const char*> names;
+  for (std::size_t n = 0; n < kGasSpaceNames.size(); ++n) {
+    if ((gas_imbalance_space_mask >> n) & 1u) names.push_back(kGasSpaceNames[n]);
+  }
+  return names;
+}
+
 std::vector<const char*> RunSummary::implausible_channels() const {
   std::vector<const char*> names;
   for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
@@ -106,7 +114,8 @@ nlohmann::json RunSummary::to_json() const {
       {"beats", beats}, {"fault_code", faults_of_every_run}, {"first_fault_s", number_or_null(first_fault_s)},
       {"rejected_samples_per_channel",
        rejected_samples_per_channel ? nlohmann::json(*rejected_samples_per_channel) : nlohmann::json()},
-      {"implausible_channels", implausible_channels()}, {"tank_dry_periods", tank_dry_periods},
+      {"implausible_channels", implausible_channels()},
+      {"gas_imbalance_spaces", gas_imbalance_spaces()}, {"tank_dry_periods", tank_dry_periods},
       {"tank_full_periods", tank_full_periods}, {"first_bench_event_s", number_or_null(first_bench_event_s)},
       {"v_lv_min_under_control_ml", number_or_null(v_lv_min_under_control_ml)},
       {"v_lv_max_under_control_ml", number_or_null(v_lv_max_under_control_ml)},
@@ -148,6 +157,7 @@ void SummaryAccumulator::add(const Sample& s) {
     if ((s.fault_code & kImplausible) && !(last_fault_code_ & kImplausible)) {
       implausible_mask_ |= s.supervisor->implausible_mask;
     }
+    gas_imbalance_mask_ |= s.supervisor->gas_imbalance_mask;
   }
   last_fault_code_ = s.fault_code;
   model_disagreement_steps_ += s.model_disagreement;
@@ -195,6 +205,7 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
   r.first_fault_s = first_fault_s_;
   r.rejected_samples_per_channel = rejected_samples_;
   r.implausible_channel_mask = implausible_mask_;
+  r.gas_imbalance_space_mask = gas_imbalance_mask_;
   r.model_disagreement_steps = model_disagreement_steps_;
   // A beat is complete once the next one has begun; the last one never is.
   const int complete = beats_.empty() ? 0 : static_cast<int>(beats_.size()) - 1;

@@ -209,6 +209,8 @@ Scenario scenario_from_document(const json& document) {
   }
   p.aortic = p.mitral;
   p.gas_valve_lag_s = r.number("plant.gas_valve_lag_s", 0.0, 1.0);
+  p.relief_valve_gauge_pa = units::mmhg_to_pa(r.number("plant.relief_valve_mmhg", 0.0, 5000.0));
+  p.relief_valve_kg_per_pa_s = r.number("plant.relief_valve_kg_per_pa_s", 0.0, 1.0e-3);
   p.relative_tolerance = r.number("plant.relative_tolerance", 1.0e-10, 1.0e-3);
   p.restart_each_period = r.boolean("plant.restart_each_period");
   auto& pm = s.plant_mismatch;

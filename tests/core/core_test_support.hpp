@@ -5,6 +5,7 @@
 #include <random>
 
 #include "hmcl/model/bench_model.hpp"
+#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/model/tank.hpp"
 #include "hmcl/units.hpp"
 
@@ -125,6 +126,32 @@ io::SensorSample sample_of(const control::ControlConfig<T>& c, const model::Benc
   s.valid_mask = layout::kAllChannelsMask;
   for (int ch = 0; ch < 7; ++ch) s.counts[ch] = c.sensors.counts(ch, T(p[ch] - b.atmospheric_pressure_pa));
   return s;
+}
+
+// Supervisor limits the checks under test reach first: tank limits and a
+// volume window nothing in those tests comes near, the shipped counters.
+inline safety::SafetyLimits<double> wide_safety_limits() {
+  safety::SafetyLimits<double> l;
+  l.max_tank_gauge_pa = 1e6;
+  l.max_balance_gauge_pa = 1e6;
+  l.min_lv_volume_m3 = 0.0;
+  l.max_lv_volume_m3 = 1.0;
+  l.max_missing_steps = 20;
+  l.max_rejected_steps = 50;
+  return l;
+}
+
+// One sample of a still bench as the supervisor sees it: every channel
+// fitted and read (at 0 gauge, the pv bench's codes at rest), heads of
+// full tanks as the test bench's.
+inline safety::SupervisorInputs<double> still_supervisor_inputs() {
+  safety::SupervisorInputs<double> in;
+  in.measured_gauge_pa.setZero();
+  in.usable_mask = in.enabled_mask = 0x7F;
+  in.lv_volume_estimate_m3 = 1e-4;
+  in.full_head_pa = {1467.0, 2152.0, 2447.0};
+  in.counts = {2184, 109, 169, 955, 1016, 246, 296};
+  return in;
 }
 
 }  // namespace hmcl::test

@@ -18,25 +18,12 @@ using control::CommandResult;
 constexpr double kToleranceForLimits = 3e-6;
 
 safety::SafetyLimits<double> limits() {
-  safety::SafetyLimits<double> l;
-  l.max_tank_gauge_pa = 1e6;
-  l.max_balance_gauge_pa = 1e6;
-  l.min_lv_volume_m3 = 0.0;
-  l.max_lv_volume_m3 = 1.0;
-  l.max_missing_steps = 20;
-  l.max_rejected_steps = 50;
+  safety::SafetyLimits<double> l = test::wide_safety_limits();
   l.max_fill_error_m3 = kToleranceForLimits;
   return l;
 }
 
-safety::SupervisorInputs<double> quiet_bench() {
-  safety::SupervisorInputs<double> in;
-  in.measured_gauge_pa.setZero();
-  in.usable_mask = in.enabled_mask = 0x7F;
-  in.lv_volume_estimate_m3 = 1e-4;
-  in.full_head_pa = {1467.0, 2152.0, 2447.0};
-  return in;
-}
+safety::SupervisorInputs<double> quiet_bench() { return test::still_supervisor_inputs(); }
 
 constexpr double kFill = 918.6e-6, kTolerance = 3e-6, kPeriod = 1e-3;
 

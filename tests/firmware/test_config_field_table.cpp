@@ -64,7 +64,7 @@ TEST(ConfigFieldTable, NumbersAndNamesFollowTheRows) {
   EXPECT_STREQ(config::to_string(Field::none), "header");
   EXPECT_STREQ(config::to_string(static_cast<Field>(config::kFieldCount)), "unknown field");
   EXPECT_EQ(config::payload_size(2), 733u) << "format 2 as released";
-  EXPECT_EQ(config::kPayloadSize, 761u);
+  EXPECT_EQ(config::kPayloadSize, 763u);
 }
 
 // A struct's own default, where it has one, is the table's.

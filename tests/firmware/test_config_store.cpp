@@ -229,45 +229,130 @@ TEST(ConfigStore, APowerCutAtAnyByteBootsTheOldConfigurationOrTheNewNeverTheDefa
   cut_everywhere(two_slots, c.third, crc_of(c.second), crc_of(c.third), config::ConfigSource::slot_b);
 }
 
-// The application writes an applied upload through its persistence hook,
-// and a board booting from that flash comes up with it.
-TEST(ConfigStore, AnAppliedUploadIsPersistedAndBootedNextTime) {
+// An application wired to a flash model the way main.cpp wires the board's
+// slots, uploading and commanding as a host does.
+struct PersistingRig {
   using App = Fakes<CoreController<float>>::App;
   Fakes<CoreController<float>> fakes;
-  const auto& c = configurations();
   FlashModel flash;
-  ApplicationConfig application = rig_config(0);
-  application.board_constraints = kBoard;
-  App app{fakes.hardware(), CoreController<float>::Config{}, application};
-  (void)load_boot_configuration(app, flash.slot_bytes(0), flash.slot_bytes(1), c.defaults, kBoard);
-  ConfigPersistence persistence{};
-  persistence.context = &flash;
-  persistence.store = [](void* context, std::span<const std::uint8_t> blob) {
-    return write_config_slot(*static_cast<FlashModel*>(context), blob, kBoard).ok();
-  };
-  app.persist_applied_configurations(persistence);
-  app.begin();
-  for (std::size_t offset = 0; offset < c.second.size(); offset += telemetry::kConfigChunkDataSize) {
-    telemetry::ConfigChunk chunk{};
-    chunk.total_length = static_cast<std::uint16_t>(c.second.size());
-    chunk.offset = static_cast<std::uint16_t>(offset);
-    chunk.length = static_cast<std::uint8_t>(std::min(telemetry::kConfigChunkDataSize, c.second.size() - offset));
-    std::copy_n(c.second.begin() + static_cast<std::ptrdiff_t>(offset), chunk.length, chunk.data.begin());
+  App app{fakes.hardware(), CoreController<float>::Config{}, [] {
+            ApplicationConfig application = rig_config(0);
+            application.board_constraints = kBoard;
+            return application;
+          }()};
+  std::uint32_t host_sequence = 1;
+
+  explicit PersistingRig(bool with_storage = true) {
+    (void)load_boot_configuration(app, flash.slot_bytes(0), flash.slot_bytes(1), configurations().defaults, kBoard);
+    if (with_storage) {
+      ConfigPersistence persistence{};
+      persistence.context = &flash;
+      persistence.store = [](void* context, std::span<const std::uint8_t> blob) {
+        return write_config_slot(*static_cast<FlashModel*>(context), blob, kBoard).ok();
+      };
+      app.persist_configurations(persistence);
+    }
+    app.begin();
+  }
+
+  template <telemetry::WireMessage M>
+  void send(const M& message) {
     std::array<std::uint8_t, telemetry::kMaxFrameSize> frame{};
-    const auto encoded = telemetry::encode(chunk, 1, frame);
+    const auto encoded = telemetry::encode(message, host_sequence++, frame);
     fakes.link.inject(std::span<const std::uint8_t>{frame}.first(encoded.size));
     fakes.tick.fire();
     app.poll();
     fakes.tick.fire();
     app.poll();
   }
-  EXPECT_EQ(app.counters().configs_applied, 1u);
-  EXPECT_EQ(app.counters().configs_persisted, 1u);
-  EXPECT_EQ(app.counters().config_persist_failures, 0u);
-  const auto selection = boot(flash);
+
+  void upload(const Blob& blob) {
+    for (std::size_t offset = 0; offset < blob.size(); offset += telemetry::kConfigChunkDataSize) {
+      telemetry::ConfigChunk chunk{};
+      chunk.total_length = static_cast<std::uint16_t>(blob.size());
+      chunk.offset = static_cast<std::uint16_t>(offset);
+      chunk.length = static_cast<std::uint8_t>(std::min(telemetry::kConfigChunkDataSize, blob.size() - offset));
+      std::copy_n(blob.begin() + static_cast<std::ptrdiff_t>(offset), chunk.length, chunk.data.begin());
+      send(chunk);
+    }
+  }
+
+  // The command's ack (the last one sent).
+  telemetry::CommandAck command(telemetry::CommandCode code) {
+    fakes.link.clear_sent();
+    send(telemetry::Command{code, 0.0f});
+    const auto acks = messages_of<telemetry::CommandAck>(decode_all(fakes.link.sent_frames()));
+    EXPECT_EQ(acks.size(), 1u);
+    return acks.empty() ? telemetry::CommandAck{} : acks.back();
+  }
+};
+
+// An applied upload runs at once but is written to flash only by
+// save_config; the next boot then comes up with it.
+TEST(ConfigStore, AnAppliedUploadIsPersistedBySaveConfigAndBootedNextTime) {
+  PersistingRig rig;
+  const auto& c = configurations();
+  rig.upload(c.second);
+  EXPECT_EQ(rig.app.counters().configs_applied, 1u);
+  EXPECT_EQ(rig.app.config_crc(), crc_of(c.second));
+  EXPECT_EQ(rig.app.counters().configs_persisted, 0u) << "an upload alone writes nothing";
+  EXPECT_EQ(rig.flash.erases(), 0);
+  EXPECT_EQ(boot(rig.flash).source, config::ConfigSource::built_in_defaults);
+
+  const telemetry::CommandAck ack = rig.command(telemetry::CommandCode::save_config);
+  EXPECT_EQ(ack.result, telemetry::CommandResult::ok);
+  EXPECT_EQ(ack.value, 1.0f) << "the count of configurations saved";
+  EXPECT_EQ(rig.app.counters().configs_persisted, 1u);
+  EXPECT_EQ(rig.app.counters().config_persist_failures, 0u);
+  const auto selection = boot(rig.flash);
   EXPECT_EQ(selection.source, config::ConfigSource::slot_a);
   EXPECT_EQ(selection.config_crc, crc_of(c.second));
-  EXPECT_EQ(selection.config_crc, app.config_crc());
+  EXPECT_EQ(selection.config_crc, rig.app.config_crc());
+}
+
+// The booted configuration can be saved too (a fresh board's default, to a slot).
+TEST(ConfigStore, SaveConfigWritesTheBootedConfigurationByteForByte) {
+  PersistingRig rig;
+  EXPECT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok);
+  const auto selection = boot(rig.flash);
+  EXPECT_EQ(selection.source, config::ConfigSource::slot_a);
+  EXPECT_EQ(selection.config_crc, crc_of(configurations().defaults));
+}
+
+TEST(ConfigStore, SaveConfigIsRefusedWhileRunningAndWithoutStorage) {
+  PersistingRig rig;
+  hal::PressureCounts resting{2184, 109, 169, 955, 1016, 246, 296};
+  rig.fakes.adc.publish(resting);
+  ASSERT_EQ(rig.command(telemetry::CommandCode::start).result, telemetry::CommandResult::ok);
+  const telemetry::CommandAck running = rig.command(telemetry::CommandCode::save_config);
+  EXPECT_EQ(running.result, telemetry::CommandResult::rejected_while_running);
+  EXPECT_EQ(rig.flash.erases(), 0) << "no erase may stall a run";
+  ASSERT_EQ(rig.command(telemetry::CommandCode::stop).result, telemetry::CommandResult::ok);
+  EXPECT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok);
+
+  PersistingRig qemu_like(false);
+  EXPECT_EQ(qemu_like.command(telemetry::CommandCode::save_config).result,
+            telemetry::CommandResult::rejected_no_storage);
+  EXPECT_EQ(qemu_like.app.counters().configs_persisted, 0u);
+}
+
+// A write that fails (power lost under it, here a flash that stops taking
+// bytes) is answered write_failed and counted; the slot in effect stays.
+TEST(ConfigStore, AFailedSaveIsReportedAndTheSlotInEffectStays) {
+  PersistingRig rig;
+  const auto& c = configurations();
+  ASSERT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok);
+  rig.upload(c.second);
+  rig.flash.cut_power_after(100, false);
+  const telemetry::CommandAck ack = rig.command(telemetry::CommandCode::save_config);
+  EXPECT_EQ(ack.result, telemetry::CommandResult::write_failed);
+  EXPECT_EQ(ack.value, 1.0f) << "still one configuration saved";
+  EXPECT_EQ(rig.app.counters().config_persist_failures, 1u);
+  rig.flash.restore_power();
+  const auto selection = boot(rig.flash);
+  EXPECT_EQ(selection.source, config::ConfigSource::slot_a);
+  EXPECT_EQ(selection.config_crc, crc_of(c.defaults));
+  EXPECT_EQ(rig.app.config_crc(), crc_of(c.second)) << "the upload still runs until reset";
 }
 
 }  // namespace

@@ -41,6 +41,8 @@ struct CoreRig : Fakes<CoreController<float>> {
   App app;
   config::ConfigSelection boot;
   std::uint32_t host_sequence = 1;
+  std::uint32_t periods_run = 0;
+  hal::PressureCounts last_counts{};
 
   explicit CoreRig(std::span<const std::uint8_t> default_blob = board::kDefaultConfigBlob,
                    std::span<const std::uint8_t> slot_a = {}, std::span<const std::uint8_t> slot_b = {})
@@ -49,8 +51,14 @@ struct CoreRig : Fakes<CoreController<float>> {
     app.begin();
   }
 
+  // The counts flicker by one code every other period, as a converter with
+  // noise does: a channel that repeats one code is frozen (sensor_missing).
   void period(const hal::PressureCounts& counts = kRestingCounts) {
-    adc.publish(counts);
+    hal::PressureCounts flickering = counts;
+    for (auto& c : flickering) c = static_cast<std::uint16_t>(c + (periods_run & 1u));
+    ++periods_run;
+    last_counts = flickering;
+    adc.publish(flickering);
     tick.fire();
     ASSERT_TRUE(app.poll());
   }
@@ -207,7 +215,7 @@ TEST(ConfigBoot, TelemetryCarriesTheCoreControllersEstimates) {
                   report.collective_capacitance_kg_per_pa * 1.0e6f * float(units::kPaPerMmHg));
   EXPECT_GT(t.collective_capacitance_mg_per_mmhg, 0.0f);
   EXPECT_EQ(t.fault_code, 0u);
-  EXPECT_NEAR(t.p1_mmhg, 2184.0f * 320.0f / 4095.0f - 20.0f, 0.01f)
+  EXPECT_NEAR(t.p1_mmhg, float(rig.last_counts[0]) * 320.0f / 4095.0f - 20.0f, 0.01f)
       << "gauge pressures through the configuration's calibration (-20..300 mmHg)";
   // The estimator's path resistances, in dyn·s/cm⁵, as the controller used them.
   EXPECT_EQ(t.r_ao_estimate_dyn_s_cm5, units::pa_s_m3_to_dyn_s_cm5(report.aortic_resistance_estimate));
@@ -227,7 +235,7 @@ TEST(ConfigUpload, ValidBlobIsAppliedWhileStoppedAndAckedWithItsCrc) {
   (void)rig.take_sent();
   const Blob blob = encode_blob(pv_config({"heart_rate_bpm=80", "fbl.a_volume=0.85"}));
   const auto acks = rig.upload(blob);
-  ASSERT_EQ(acks.size(), 18u) << "771 bytes in chunks of 45";
+  ASSERT_EQ(acks.size(), 18u) << "773 bytes in chunks of 45";
   for (std::size_t i = 0; i + 1 < acks.size(); ++i) {
     EXPECT_EQ(acks[i].result, ConfigResult::chunk_stored) << "chunk " << i;
     EXPECT_EQ(acks[i].next_offset, (i + 1) * telemetry::kConfigChunkDataSize);
@@ -355,7 +363,7 @@ TEST(ConfigUpload, ChunksOfTheWrongSizeAreRefused) {
   EXPECT_EQ(rig.send_chunk(too_long)->result, ConfigResult::rejected_bad_length);
   telemetry::ConfigChunk overrun = CoreRig::chunk_of(blob, 765);
   overrun.offset = 765;
-  overrun.length = 7;  // 765 + 7 > 771
+  overrun.length = 9;  // 765 + 9 > 773
   EXPECT_EQ(rig.send_chunk(overrun)->result, ConfigResult::rejected_bad_length);
   EXPECT_EQ(rig.app.counters().config_chunks_received, 4u);
 }

@@ -294,4 +294,37 @@ TEST(BenchPlant, GasValveLagDelaysTheConductance) {
   EXPECT_NEAR(plant.conductances()[model::kLvInletValve], 1e-7 * (1.0 - std::exp(-1.0)), 1e-12);
 }
 
+// Tank 1's relief valve: g1 held open on the 750 mmHg compressor, Tank 1
+// settles where g1's inflow meets the relief's outflow,
+// P1 = (g1·P_c + g_r·P_set) / (g1 + g_r) (gauge), on each integrator; with
+// the valve's conductance 0 it goes to the compressor's pressure. Below its
+// set pressure it passes nothing (the tank at rest stays where it is).
+TEST(BenchPlant, TheReliefValveHoldsTankOneWhereItsFlowMeetsTheSupplys) {
+  for (const char* integrator : {"rk4", "cvode"}) {
+    SCOPED_TRACE(integrator);
+    const auto s = pv({std::string("plant.integrator=") + integrator});
+    sim::BenchPlant plant(s.bench, s.plant, s.initial_state());
+    GasConductances<double> g = GasConductances<double>::Zero();
+    g[model::kSupplyValve] = s.g_max[model::kSupplyValve];
+    for (int k = 0; k < 60000; ++k) plant.advance(g, 1e-3);
+    const double atm = s.bench.atmospheric_pressure_pa;
+    const double supply = s.bench.compressor_pressure_pa - atm, set = s.plant.relief_valve_gauge_pa;
+    const double g1 = g[model::kSupplyValve], gr = s.plant.relief_valve_kg_per_pa_s;
+    const double expected = (g1 * supply + gr * set) / (g1 + gr);
+    EXPECT_NEAR(plant.pressures()[model::kBalancePressure] - atm, expected, 1e-3 * (expected - set));
+    EXPECT_LT(units::pa_to_mmhg(expected), 288.0) << "what the fault matrix's P1 bound relies on";
+  }
+  const auto none = pv({"plant.relief_valve_kg_per_pa_s=0"});
+  sim::BenchPlant plant(none.bench, none.plant, none.initial_state());
+  GasConductances<double> g = GasConductances<double>::Zero();
+  g[model::kSupplyValve] = none.g_max[model::kSupplyValve];
+  for (int k = 0; k < 60000; ++k) plant.advance(g, 1e-3);
+  EXPECT_GT(units::pa_to_mmhg(plant.pressures()[model::kBalancePressure] - none.bench.atmospheric_pressure_pa), 700.0)
+      << "without a relief valve Tank 1 goes towards the compressor";
+  sim::BenchPlant shut(none.bench, pv().plant, none.initial_state());
+  const double p1 = shut.pressures()[model::kBalancePressure];
+  for (int k = 0; k < 1000; ++k) shut.advance(GasConductances<double>::Zero(), 1e-3);
+  EXPECT_EQ(shut.pressures()[model::kBalancePressure], p1) << "below its set pressure the relief passes nothing";
+}
+
 }  // namespace

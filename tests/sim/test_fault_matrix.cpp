@@ -67,23 +67,30 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
     SCOPED_TRACE(name);
     nlohmann::json event = {{"t_s", onset_s}, {"set", row["set"]}};
     if (row.contains("value")) event["value"] = row["value"];
-    const nlohmann::json scenario = {{"name", "fault-" + name},           {"heart_rate_bpm", 60.0},
-                                     {"r_ao_dyn_s_cm5", 34.0},           {"r_sys_dyn_s_cm5", 1500.0},
-                                     {"duration_s", matrix["duration_s"]}, {"events", {event}}};
+    const nlohmann::json duration = row.contains("duration_s") ? row["duration_s"] : matrix["duration_s"];
+    const nlohmann::json scenario = {{"name", "fault-" + name}, {"heart_rate_bpm", 60.0},
+                                     {"r_ao_dyn_s_cm5", 34.0}, {"r_sys_dyn_s_cm5", 1500.0},
+                                     {"duration_s", duration},   {"events", {event}}};
     const std::string base = (dir / name).string();
     std::ofstream(base + ".json") << scenario.dump();
     const auto run = test::run_tool("hmcl-sim", base + ".json --csv " + base + ".csv --summary " + base +
                                                     ".summary.json --quiet");
-    const std::uint16_t expected = fault_bits(row["detected_as"]);
+    // A row is detected (its bits must latch) or tolerated (nothing may
+    // latch, and the loop must still track); there is no third kind.
+    const bool tolerated = row.value("tolerated", false);
+    ASSERT_NE(tolerated, row.contains("detected_as")) << "a row is either detected_as or tolerated";
+    const std::uint16_t expected = tolerated ? 0 : fault_bits(row["detected_as"]);
+    ASSERT_TRUE(tolerated || expected != 0) << "a detected row names its fault bits";
     // Exit 5: the supervisor latched a fault (docs/formats.md).
     ASSERT_EQ(run.exit_code, expected ? 5 : 0) << run.output;
 
     const auto summary = read_json(base + ".summary.json");
     const auto code = summary["fault_code"].get<std::uint16_t>();
-    if (expected) {
-      EXPECT_EQ(code & expected, expected) << "fault_code " << code;
+    if (tolerated) {
+      EXPECT_EQ(code, 0) << "a tolerated row latched " << code << ": update the matrix";
+      EXPECT_LE(summary["v_lv_tracking_rmse_ml"].get<double>(), row["max_tracking_rmse_ml"].get<double>());
     } else {
-      EXPECT_EQ(code, 0) << "a row known not to be detected latched " << code << ": update the matrix";
+      EXPECT_EQ(code & expected, expected) << "fault_code " << code;
     }
 
     const auto rows = test::read_csv(base + ".csv");
@@ -108,10 +115,10 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
       ASSERT_GE(safe, 0) << "latched at period " << detected << " but never safe";
       EXPECT_LE(safe - detected, kMaxPeriodsToSafeState);
     }
-    EXPECT_LE(p_lv_peak, kMaxPlvMmhg);
-    if (!row.contains("p1_exempt")) {
-      EXPECT_LE(p1_peak, kMaxP1Mmhg);
+    if (!row.contains("p_lv_exempt")) {
+      EXPECT_LE(p_lv_peak, kMaxPlvMmhg);
     }
+    EXPECT_LE(p1_peak, kMaxP1Mmhg);
     EXPECT_GE(summary["v_lv_min_under_control_ml"].get<double>(), kMinVlvMl);
     EXPECT_LE(summary["v_lv_max_under_control_ml"].get<double>(), kMaxVlvMl);
   }();

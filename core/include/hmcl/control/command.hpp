@@ -17,6 +17,7 @@ enum class CommandCode : std::uint8_t {
   clear_faults = 7,
   ping = 8,
   calibrate = 9,  // the transducer calibration (docs/control.md §9); stop aborts it
+  save_config = 10,  // the configuration in effect to the flash slot the next boot reads (the board's, not the core's)
 };
 
 enum class CommandResult : std::uint8_t {
@@ -26,6 +27,8 @@ enum class CommandResult : std::uint8_t {
   unknown_command = 3,
   rejected_while_running = 4,      // calibrate while a run is on: stop first
   rejected_while_calibrating = 5,  // start or calibrate while a calibration is on
+  rejected_no_storage = 6,         // save_config on a board without a configuration slot
+  write_failed = 7,                // save_config: the slot did not verify (the previous one stays)
 };
 
 [[nodiscard]] constexpr const char* to_string(CommandCode command) noexcept {
@@ -39,6 +42,7 @@ enum class CommandResult : std::uint8_t {
     case CommandCode::clear_faults: return "clear_faults";
     case CommandCode::ping: return "ping";
     case CommandCode::calibrate: return "calibrate";
+    case CommandCode::save_config: return "save_config";
   }
   return "unknown command";
 }
@@ -51,6 +55,8 @@ enum class CommandResult : std::uint8_t {
     case CommandResult::unknown_command: return "unknown_command";
     case CommandResult::rejected_while_running: return "rejected_while_running";
     case CommandResult::rejected_while_calibrating: return "rejected_while_calibrating";
+    case CommandResult::rejected_no_storage: return "rejected_no_storage";
+    case CommandResult::write_failed: return "write_failed";
   }
   return "unknown command result";
 }

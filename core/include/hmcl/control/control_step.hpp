@@ -18,6 +18,7 @@
 #include "hmcl/control/reference_generator.hpp"
 #include "hmcl/control/run_status.hpp"
 #include "hmcl/estimation/ekf.hpp"
+#include "hmcl/safety/gas_balance.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/io/valve_map.hpp"
 #include "hmcl/model/volume_elastance.hpp"
@@ -89,6 +90,7 @@ struct ControlState {
   calibration::SensorCalibrationProcedure<T> calibration{};
   bool calibration_taken = false;  // its result is in the configuration
   safety::LiquidBalance<T> liquid_balance{};  // the measured heads against the stated fill
+  safety::GasBalance<T> gas_balance{};        // the measured gas masses against what the valves passed
   std::uint32_t step_index = 0;
   StepReport<T> report{};
 };
@@ -205,10 +207,12 @@ template <typename T>
   StepReport<T>& r = s.report;
   safety::SupervisorInputs<T> watch;
   watch.measured_gauge_pa = gauge;
+  watch.counts = sample.counts;
   watch.usable_mask = r.usable_mask;
   watch.enabled_mask = c.sensors.enabled_mask;
   watch.estimating = false;
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
+  s.gas_balance.restart();  // the estimator's spaces start over after it
   const GasConductances<T> g_max = c.max_conductances();
   GasConductances<T> wanted = safety::safe_state_conductances(g_max);
   ValveOutputs<T> out;
@@ -220,7 +224,7 @@ template <typename T>
       if (((r.usable_mask >> ch) & 1u) && gauge[ch] > safety::pressure_limit_pa(c.safety, ch)) channel = std::uint8_t(ch);
     }
     for (int ch = kPressureChannelCount - 1; ch >= 0; --ch) {
-      if (s.supervisor.missing_run[ch] > c.safety.max_missing_steps) {
+      if (safety::channel_missing(s.supervisor, c.safety, ch)) {
         channel = std::uint8_t(ch);
         why = calibration::Failure::channel_missing;
       }
@@ -287,6 +291,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   // Supervisor, before any output.
   safety::SupervisorInputs<T> watch;
   watch.measured_gauge_pa = gauge;
+  watch.counts = sample.counts;
   watch.usable_mask = r.usable_mask;
   watch.enabled_mask = c.sensors.enabled_mask;
   watch.rejected_mask = r.rejected_mask;
@@ -294,6 +299,14 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.parameters_at_bound = s.ekf.parameters_at_bound();
   watch.estimator_healthy = s.ekf.healthy(c.bench);
   watch.lv_volume_estimate_m3 = x[kLvLiquidVolume];
+  constexpr std::uint8_t kGasChannels = (1u << kBalancePressure) | (1u << kLvGasPressure);
+  if ((r.usable_mask & kGasChannels) == kGasChannels) {
+    if (s.gas_balance.add(c.bench, absolute, c.sensor_sigma_pa, x, s.applied, c.control_period_s)) {
+      watch.gas_imbalance_mask = s.gas_balance.out_mask;
+    }
+  } else {
+    s.gas_balance.restart();
+  }
   detail::describe_liquid(c, gauge, r.usable_mask, s.liquid_balance, watch);
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
 
@@ -420,6 +433,7 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
       }
       s.supervisor.latched = 0;  // a condition still present latches again at the next step
       safety::restart_runs(s.supervisor);
+      s.gas_balance.restart();
       return {CommandResult::ok, 0.0f};
     case CommandCode::ping:
       return {CommandResult::ok, value};

@@ -23,14 +23,15 @@ inline constexpr std::uint16_t kEstimatorDiverged = 1u << 4;     // EKF state or
 inline constexpr std::uint16_t kVolumeOutOfRange = 1u << 5;      // V_LV estimate outside its window
 inline constexpr std::uint16_t kOverrun = 1u << 6;               // a step missed its deadline (firmware)
 inline constexpr std::uint16_t kLiquidImbalance = 1u << 7;       // the measured heads' total liquid is not the stated fill
+inline constexpr std::uint16_t kGasImbalance = 1u << 8;          // a gas space's mass is not what its valves passed
 inline constexpr std::uint16_t kSensorFaults = kSensorMissing | kSensorImplausible | kLiquidImbalance;
-inline constexpr unsigned kCount = 8;
+inline constexpr unsigned kCount = 9;
 
 // Name of fault bit `bit`, or nullptr for a bit the supervisor does not set.
 constexpr const char* name(unsigned bit) {
   constexpr const char* kNames[kCount] = {"overpressure",       "supply_overpressure", "sensor_missing",
                                           "sensor_implausible", "estimator_diverged",  "volume_out_of_range",
-                                          "overrun",            "liquid_imbalance"};
+                                          "overrun",            "liquid_imbalance",    "gas_imbalance"};
   return bit < kCount ? kNames[bit] : nullptr;
 }
 }  // namespace faults
@@ -43,7 +44,8 @@ struct SafetyLimits {
   T max_lv_volume_m3{};
   std::uint16_t max_missing_steps = 0;      // consecutive unusable samples of an enabled channel
   std::uint16_t max_rejected_steps = 0;     // consecutive innovation-gate rejections
-  T max_fill_error_m3{};                    // estimated total liquid vs the stated fill
+  T max_fill_error_m3{};                    // the measured heads' total liquid vs the stated fill
+  std::uint16_t max_frozen_steps = 0;       // consecutive samples on one ADC code (0: not checked)
 };
 
 // A tank's measured head (bottom − gas) may be this far outside [0, full
@@ -55,12 +57,15 @@ inline constexpr double kLiquidBalanceSigmas = 4.0;
 struct SupervisorState {
   std::uint16_t latched = 0;
   std::array<std::uint16_t, layout::kPressureChannelCount> missing_run{};
+  std::array<std::uint16_t, layout::kPressureChannelCount> frozen_run{};   // consecutive repeats of one code
+  std::array<std::uint16_t, layout::kPressureChannelCount> last_counts{};
   std::array<std::uint16_t, layout::kPressureChannelCount> rejected_run{};
   std::array<std::uint32_t, layout::kPressureChannelCount> rejected_total{};
   std::uint16_t disagreement_run = 0;  // consecutive samples in model disagreement
   std::uint16_t parameter_bound_run = 0;  // consecutive samples with a path conductance scale on a bound
   std::array<std::uint16_t, model::kLiquidTankCount> head_run{};  // consecutive samples with an impossible head
   std::uint8_t implausible_head_mask = 0;  // tanks whose head latched sensor_implausible (bit t: tank t)
+  std::uint8_t gas_imbalance_mask = 0;  // gas spaces whose balance latched gas_imbalance (bit n: kGasBalanceSpaces[n])
 };
 
 // A path resistance estimate held on its bound for this long (1 s at 1 kHz)
@@ -72,6 +77,7 @@ inline constexpr std::uint16_t kMaxStepsWithParameterAtBound = 1000;
 template <typename T>
 struct SupervisorInputs {
   model::BenchPressures<T> measured_gauge_pa;
+  std::array<std::uint16_t, layout::kPressureChannelCount> counts{};  // the ADC codes they came from
   std::uint8_t usable_mask = 0;    // channels with a measurement this step
   std::uint8_t enabled_mask = 0;   // channels fitted on the bench
   std::uint8_t rejected_mask = 0;  // channels whose innovation was gated out
@@ -83,6 +89,8 @@ struct SupervisorInputs {
   bool estimator_healthy = true;
   bool estimating = true;  // false while calibrating: no estimate to judge, only the readings
   T lv_volume_estimate_m3{};
+  // The gas balance said its window just ended out (GasBalance, safety/gas_balance.hpp), in these spaces.
+  std::uint8_t gas_imbalance_mask = 0;
   // The liquid balance said this sample is out (LiquidBalance, below).
   bool liquid_imbalance = false;
   // Each tank's largest possible head, k_t·V_T (Pa).
@@ -133,10 +141,18 @@ inline void count_run(std::uint16_t& run, bool condition) {
   run = condition ? static_cast<std::uint16_t>(run + (run < 0xFFFF)) : 0;
 }
 
+// Channel `ch` is as good as missing: unusable, or frozen on one code, for too long.
+template <typename T>
+bool channel_missing(const SupervisorState& s, const SafetyLimits<T>& limits, int ch) {
+  return s.missing_run[ch] > limits.max_missing_steps ||
+         (limits.max_frozen_steps != 0 && s.frozen_run[ch] > limits.max_frozen_steps);
+}
+
 // The runs restart (clear_faults): a condition still present latches again
 // once its run passes its limit anew. The totals are kept.
 inline void restart_runs(SupervisorState& s) {
   s.missing_run = {};
+  s.frozen_run = {};
   s.rejected_run = {};
   s.disagreement_run = 0;
   s.parameter_bound_run = 0;
@@ -153,9 +169,14 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
     const bool rejected = (in.rejected_mask >> ch) & 1u;
     if (!enabled) continue;
     count_run(s.missing_run[ch], !usable);
+    // A transducer with noise moves its code every few samples; one that
+    // repeats a code for long has stopped (a stuck amplifier, a frozen
+    // converter): as good as missing.
+    count_run(s.frozen_run[ch], usable && in.counts[ch] == s.last_counts[ch]);
+    s.last_counts[ch] = in.counts[ch];
     count_run(s.rejected_run[ch], rejected);
     if (rejected) ++s.rejected_total[ch];
-    if (s.missing_run[ch] > limits.max_missing_steps) now |= faults::kSensorMissing;
+    if (channel_missing(s, limits, ch)) now |= faults::kSensorMissing;
     if (s.rejected_run[ch] > limits.max_rejected_steps) now |= faults::kSensorImplausible;
     // Measured channels only. A tank cannot jump from below the limit to the
     // top rail within a period (the fastest cushion, the LV at full g2,
@@ -191,6 +212,10 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
   const T v = in.lv_volume_estimate_m3;
   if (!(v >= limits.min_lv_volume_m3 && v <= limits.max_lv_volume_m3)) now |= faults::kVolumeOutOfRange;
   if (in.liquid_imbalance) now |= faults::kLiquidImbalance;
+  if (in.gas_imbalance_mask != 0) {
+    now |= faults::kGasImbalance;
+    s.gas_imbalance_mask = static_cast<std::uint8_t>(s.gas_imbalance_mask | in.gas_imbalance_mask);
+  }
   return now;
 }
 

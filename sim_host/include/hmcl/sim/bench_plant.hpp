@@ -37,6 +37,11 @@ struct PlantOptions {
   // cvode: restart the BDF history at each control period (inputs jump
   // there). arkode_erk always restarts; rk4 keeps no history.
   bool restart_each_period = true;
+  // Tank 1's relief valve, a bench part the controller knows nothing of:
+  // above its set pressure (gauge) it vents g·(P1 − set) to the room. It is
+  // what bounds P1 when g1 sticks open (docs/safety.md); 0 conductance: none.
+  double relief_valve_gauge_pa = 285.0 * 133.322387415;
+  double relief_valve_kg_per_pa_s = 6.0e-6;
   // Integrate every valve flow alongside the state, for balance checks.
   bool track_flow_integrals = false;
 };

@@ -40,9 +40,12 @@ std::array<io::ValveDrive<T>, layout::kGasValveCount> valve_drives(const Scenari
 // quantisation (LSB²/12), and the discrete model's own one-step error (an
 // Euler step across a heart valve's closing; docs/control.md §6) — without
 // the last, noise-free sensors make the innovation gate lock a channel out.
+inline double adc_step_pa(const SensorSettings& sensors) {
+  return units::mmhg_to_pa(sensors.range_max_mmhg - sensors.range_min_mmhg) / double((1 << sensors.adc_bits) - 1);
+}
+
 inline double measurement_sigma_pa(const SensorSettings& sensors) {
-  const double lsb = units::mmhg_to_pa(sensors.range_max_mmhg - sensors.range_min_mmhg) /
-                     double((1 << sensors.adc_bits) - 1);
+  const double lsb = adc_step_pa(sensors);
   const double noise = units::mmhg_to_pa(sensors.noise_mmhg);
   const double model = units::mmhg_to_pa(sensors.model_error_mmhg);
   return std::sqrt(noise * noise + lsb * lsb / 12.0 + model * model);
@@ -69,6 +72,9 @@ control::ControlConfig<T> control_config(const Scenario& s) {
     if (s.sensors.enabled[ch]) c.sensors.enabled_mask = static_cast<std::uint8_t>(c.sensors.enabled_mask | (1u << ch));
   }
   c.sensor_sigma_pa.fill(T(measurement_sigma_pa(s.sensors)));
+  // A noise-free simulated transducer may hold one code for as long as its
+  // pressure does: the frozen-code check would see a fault that is not there.
+  if (units::mmhg_to_pa(s.sensors.noise_mmhg) < 0.5 * adc_step_pa(s.sensors)) c.safety.max_frozen_steps = 0;
   c.valve_characteristic = valve_characteristic<T>(s.valves);
   c.valves = valve_drives<T>(s);
   c.cushion_conductances = model::GasConductances<T>::Zero();

@@ -50,6 +50,7 @@ inline SupervisorChannels supervisor_channels(const safety::SupervisorState& sup
                                               std::uint16_t max_rejected_steps) {
   SupervisorChannels channels;
   channels.rejected_samples = supervisor.rejected_total;
+  channels.gas_imbalance_mask = supervisor.gas_imbalance_mask;
   for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     if (supervisor.rejected_run[std::size_t(ch)] > max_rejected_steps) {
       channels.implausible_mask = static_cast<std::uint8_t>(channels.implausible_mask | (1u << ch));

@@ -14,6 +14,7 @@
 
 #include "hmcl/calibration/sensor_calibration_procedure.hpp"
 #include "hmcl/model/bench_state.hpp"
+#include "hmcl/safety/gas_balance.hpp"
 
 namespace hmcl::sim {
 
@@ -26,7 +27,11 @@ inline constexpr std::array<const char*, layout::kPressureChannelCount> kPressur
 struct SupervisorChannels {
   std::array<std::uint32_t, layout::kPressureChannelCount> rejected_samples{};  // by the innovation gate, so far
   std::uint8_t implausible_mask = 0;  // bit i: channel i's run of rejections is beyond safety.max_rejected_steps
+  std::uint8_t gas_imbalance_mask = 0;  // bit n: gas space n (safety::kGasBalanceSpaces) latched gas_imbalance
 };
+
+// The gas spaces the gas balance judges, as the summary names them (safety::kGasBalanceSpaces order).
+inline constexpr std::array<const char*, safety::kGasBalanceSpaceCount> kGasSpaceNames = {"tank1", "lv_gas"};
 
 // A limit of the bench's authority (status bits fill_limited, eject_limited,
 // supply_limited) that held for a notable share of the summary window.
@@ -72,6 +77,7 @@ struct RunSummary {
   std::optional<std::array<std::uint32_t, layout::kPressureChannelCount>> rejected_samples_per_channel;
   // The channels whose runs of rejections latched sensor_implausible (bit i: channel i).
   std::uint8_t implausible_channel_mask = 0;
+  std::uint8_t gas_imbalance_space_mask = 0;  // the gas spaces gas_imbalance latched on (bit n: kGasSpaceNames[n])
   // Bench events of the simulated plant (not of the controller's estimate):
   // control periods in which a tank's true liquid was below 1 ml (ran dry:
   // its outlet would draw gas) or its gas space below 1 ml (full: liquid into
@@ -92,6 +98,8 @@ struct RunSummary {
   std::optional<AuthorityLimit> authority_limit() const;
   // The names of the channels in implausible_channel_mask.
   std::vector<const char*> implausible_channels() const;
+  // The names of the spaces in gas_imbalance_space_mask.
+  std::vector<const char*> gas_imbalance_spaces() const;
   // With a sweep, `fault_code` is that of every run: the main run's and the sweep's.
   nlohmann::json to_json() const;
 };
@@ -174,6 +182,7 @@ class SummaryAccumulator {
   double first_fault_s_ = std::numeric_limits<double>::quiet_NaN();
   std::optional<std::array<std::uint32_t, layout::kPressureChannelCount>> rejected_samples_;
   std::uint8_t implausible_mask_ = 0;
+  std::uint8_t gas_imbalance_mask_ = 0;
   long model_disagreement_steps_ = 0;
 };
 

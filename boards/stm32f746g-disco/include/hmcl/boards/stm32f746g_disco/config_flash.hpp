@@ -76,7 +76,7 @@ class ConfigSlotFlash {
 };
 static_assert(firmware::ConfigSlotFlash<ConfigSlotFlash>);
 
-// Application::persist_applied_configurations' store: the blob into the
+// Application::persist_configurations' store: the blob into the
 // slot boot would not choose, under a stretched watchdog (above). `context`
 // is the ConfigSlotFlash. True when the slot reads back as written.
 inline bool store_configuration(void* context, std::span<const std::uint8_t> blob) {
