@@ -11,13 +11,19 @@ SysTick under -icount (hal/mps2/include/hmcl/mps2/systick.hpp), so the figures
 are exact and the same on every machine and every run. The step profile
 image (firmware/mps2/step_profile.cpp) says where they go.
 
+The lockstep's speed (wall clock, so it moves with the machine's load): the
+60 s pv run of the QEMU tests (qemu_lockstep_pv_60s_run) on the board's two
+links, the semihosting FIFOs (the default) and UART 0, one after the other.
+
 usage: firmware_benchmark.py HMCL_SIM QEMU_IMAGE_DIR DOC.md
 """
 import json
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 BUDGET = 20000  # docs/performance.md: instructions per control step, worst case (raised from 8 000 for online estimation)
@@ -61,6 +67,18 @@ def run_scenario(sim, image, scenario, folder):
             "running_worst": max(running), "first": steps[0][1], "wall_s": wall}
 
 
+def lockstep_speed(sim, image, link, folder, duration_s=60):
+    """The ctest's 60 s pv run on one link: the run's wall time (from its summary) and the process's."""
+    summary = Path(folder) / f"speed-{link}.json"
+    load = os.getloadavg()[0]
+    started = time.monotonic()
+    subprocess.run([sim, "--scenario", "pv", "--duration", str(duration_s), "--target", "qemu", "--qemu-link", link,
+                    "--image", image, "--summary", str(summary), "--quiet"], check=True)
+    process_s = time.monotonic() - started
+    run_s = json.loads(summary.read_text())["wall_time_s"]
+    return {"link": link, "duration_s": duration_s, "run_s": run_s, "process_s": process_s, "load": load}
+
+
 def profile(image):
     qemu = ["qemu-system-arm", "-M", "mps2-an500", "-nographic", "-monitor", "none", "-serial", "stdio",
             "-semihosting-config", "enable=on,target=native", "-icount", "shift=7", "-kernel", image]
@@ -97,6 +115,20 @@ def tables(results, parts):
     return {"firmware": "\n".join(rows), "firmware_profile": "\n".join(profile_rows)}
 
 
+def link_table(speeds):
+    labels = {"semihosting": "semihosting FIFOs (default)", "uart": "UART 0 (`--qemu-link uart`)"}
+    uart = next((r for r in speeds if r["link"] == "uart"), None)
+    rows = ["| pv, 60 s, firmware in QEMU in lockstep | link | real-time factor (the run) | per period | "
+            "whole process (QEMU start, upload: the ctest's wall time) | vs the UART link, same benchmark | load (1 min) |",
+            "|---|---|---|---|---|---|---|"]
+    for r in speeds:
+        ratio = f"{uart['process_s'] / r['process_s']:.1f}× faster" if uart and r is not uart else "—"
+        rows.append(f"| `hmcl-sim --scenario pv --duration 60 --target qemu` | {labels[r['link']]} | "
+                    f"{r['duration_s'] / r['run_s']:.1f}× | {r['run_s'] / (r['duration_s'] * 1000) * 1e6:.0f} µs | "
+                    f"{r['process_s']:.1f} s | {ratio} | {r['load']:.1f} |")
+    return "\n".join(rows)
+
+
 def main():
     if len(sys.argv) != 4:
         sys.exit(__doc__)
@@ -104,13 +136,17 @@ def main():
     image = str(Path(image_dir) / "hmcl_firmware_qemu.elf")
     with tempfile.TemporaryDirectory() as folder:
         results = [run_scenario(sim, image, s, folder) for s in SCENARIOS]
+        speeds = [lockstep_speed(sim, image, link, folder) for link in ("semihosting", "uart")]
     parts = profile(str(Path(image_dir) / "hmcl_qemu_step_profile.elf"))
     for r in results:
         print(f"{r['scenario']}: {r['periods']} steps, instructions median {r['median']:.0f}, worst {r['worst']} "
               f"(period {r['worst_period']}); budget {BUDGET}")
+    for r in speeds:
+        print(f"pv 60 s on the {r['link']} link: {r['duration_s'] / r['run_s']:.1f}x real time, "
+              f"process {r['process_s']:.1f} s (load {r['load']:.1f})")
     doc = Path(doc_path).read_text()
     import re
-    for name, text in tables(results, parts).items():
+    for name, text in {**tables(results, parts), "firmware_link": link_table(speeds)}.items():
         doc, n = re.subn(rf"(<!-- BEGIN {name} -->\n).*?(<!-- END {name} -->)",
                          lambda m: m.group(1) + text + "\n" + m.group(2), doc, flags=re.S)
         if n != 1:

@@ -27,7 +27,7 @@ fi
 if [ "$target" = qemu ]; then
   cmake --preset qemu >/dev/null
   cmake --build --preset qemu --target hmcl_firmware_qemu
-  echo "running pv with the firmware in QEMU (mps2-an500, Cortex-M7) in lockstep with the plant (about 30 s)"
+  echo "running pv with the firmware in QEMU (mps2-an500, Cortex-M7) in lockstep with the plant (a few seconds)"
 fi
 mkdir -p out
 "$host_build"/sim_host/hmcl-sim --scenario pv --duration 20 --target "$target" \

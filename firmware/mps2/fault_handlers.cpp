@@ -5,13 +5,15 @@
 //   1. masks interrupts and moves to the fault stack (the main stack may be
 //      what overflowed), keeping the stacked frame;
 //   2. sends a FaultRecord frame (kind, stacked PC/LR/xPSR, CFSR, HFSR,
-//      MMFAR, BFAR) on the link with polled writes, after a delimiter so a
-//      host decoder in the middle of a frame is back in step;
+//      MMFAR, BFAR) on the link (the semihosting FIFO if that is the one
+//      open, else UART 0 with polled writes), after a delimiter so a host
+//      decoder in the middle of a frame is back in step;
 //   3. exits QEMU through semihosting with status 1.
 // A lockstep host thus sees a FaultRecord, then the link closing, and says
 // both; a unit-test run fails with status 1.
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include "firmware/fault_entry.hpp"
 #include "hmcl/boards/qemu_mps2_an500/peripherals.hpp"
@@ -35,9 +37,9 @@ extern "C" [[noreturn]] void hmcl_fault_entry(const std::uint32_t* frame, std::u
   }
   std::array<std::uint8_t, telemetry::kFrameSizeOf<telemetry::FaultRecord>> wire{};
   const auto encoded = telemetry::encode(record, 0, wire);
-  using Uart = boards::qemu_mps2_an500::Uart0;
-  Uart::write_polled(telemetry::kFrameDelimiter);
-  for (std::size_t i = 0; i < encoded.size; ++i) Uart::write_polled(wire[i]);
+  const std::uint8_t delimiter = telemetry::kFrameDelimiter;
+  boards::qemu_mps2_an500::write_fault_report(std::span<const std::uint8_t>{&delimiter, 1});
+  boards::qemu_mps2_an500::write_fault_report(std::span<const std::uint8_t>{wire}.first(encoded.size));
   mps2::semihosting::exit(false);
 }
 

@@ -1,7 +1,8 @@
 // Firmware entry on the emulated MPS2-AN500: the same application and
 // control step as the STM32 board's main.cpp (Application, CoreController
 // <float>, the configuration blob), in lockstep with a host plant. Samples
-// come over the link, one SensorSample frame per period; the ValveCommand
+// come over the link (the host's FIFOs or UART 0, whichever QEMU was started
+// with: board::LockstepLink), one SensorSample frame per period; the ValveCommand
 // answering each carries its sequence number and the step's instruction
 // count (SysTick under QEMU -icount, mps2/systick.hpp). The board boots on
 // the built-in default configuration (the pv scenario's, shared with the
@@ -15,23 +16,21 @@
 #include "hmcl/boards/qemu_mps2_an500/board.hpp"
 #include "hmcl/boards/qemu_mps2_an500/peripherals.hpp"
 #include "hmcl/boards/stm32f746g_disco/default_config_blob.hpp"
-#include "hmcl/stm32f7/cortex_m7.hpp"
 
 namespace {
 
 namespace board = hmcl::boards::qemu_mps2_an500;
 namespace fw = hmcl::firmware;
-namespace cpu = hmcl::stm32f7::cpu;
 
 using Controller = fw::CoreController<float>;
-using App = fw::Application<board::NoPressureAdc, board::LinkedValves, board::NoControlTick, board::LinkUart,
+using App = fw::Application<board::NoPressureAdc, board::LinkedValves, board::NoControlTick, board::LockstepLink,
                             board::NoWatchdog, board::InstructionCounter, Controller>;
 static_assert(2 * App::kMaxBatchSize <= board::kLinkTxCapacity, "a period's frames, and one more batch in flight");
 
 board::NoPressureAdc g_no_adc;
 board::LinkedValves g_valves;
 board::NoControlTick g_no_tick;
-board::LinkUart g_link;
+board::LockstepLink g_link;
 board::NoWatchdog g_no_watchdog;
 board::InstructionCounter g_instructions;
 
@@ -53,21 +52,20 @@ App g_app{App::Hardware{g_no_adc, g_valves, g_no_tick, g_link, g_no_watchdog, g_
 
 }  // namespace
 
-extern "C" void UART0_RX_IRQHandler() { g_link.on_receive_interrupt(); }
-extern "C" void UART0_TX_IRQHandler() { g_link.on_transmit_interrupt(); }
-extern "C" void UART_OVERRUN_IRQHandler() { g_link.on_overrun_interrupt(); }
+extern "C" void UART0_RX_IRQHandler() { g_link.uart().on_receive_interrupt(); }
+extern "C" void UART0_TX_IRQHandler() { g_link.uart().on_transmit_interrupt(); }
+extern "C" void UART_OVERRUN_IRQHandler() { g_link.uart().on_overrun_interrupt(); }
 
 int main() {
   board::InstructionCounter::start();
-  board::start_link(g_link);
+  g_link.start();
   // No flash slots on this board: the built-in default, flagged config_fallback
   // until the host uploads a configuration.
   (void)fw::load_boot_configuration(g_app, {}, {}, hmcl::boards::stm32f746g_disco::kDefaultConfigBlob,
                                     board::kConfigConstraints);
   g_app.begin();
   for (;;) {
-    // Sleep (under QEMU: no host CPU spent) until a byte arrives; PRIMASK
-    // around the test so a byte between the test and the WFI still wakes us.
-    if (!g_app.poll()) cpu::sleep_until([] { return g_link.receive_pending(); });
+    // Wait (under QEMU: no host CPU spent) until the host's next bytes.
+    if (!g_app.poll()) g_link.wait_for_bytes();
   }
 }

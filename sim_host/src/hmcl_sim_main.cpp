@@ -1,13 +1,15 @@
 // hmcl-sim: runs a scenario of the bench and writes what happened.
 //   hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step | FILE.json] [--set key=value ...]
 //            [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH] [--quiet]
-//            [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]
+//            [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH] [--qemu-link semihosting|uart]
 // --target: who runs the controller. host (default): the core in this
 // process. qemu: the firmware on an emulated Cortex-M7 (QEMU mps2-an500),
 // in lockstep with the plant over its serial link. serial:DEVICE: the same
 // with a board on a serial port. --image: the QEMU firmware image (default
 // HMCL_QEMU_IMAGE, else the qemu preset's build); HMCL_QEMU names the QEMU
-// program. --log: every frame that crossed the link (docs/formats.md, Logs).
+// program. --qemu-link: how the emulated board's link reaches QEMU, two FIFOs
+// by semihosting (default, whole frames) or UART 0 (a byte at a time).
+// --log: every frame that crossed the link (docs/formats.md, Logs).
 // Exit codes: 0 done, 2 bad input (message names the key or file; nothing is
 // written), 3 the run failed (integration, or the target: missing, silent,
 // faulted, a bad frame; an output or stdout could not be written), 4 the plot
@@ -61,6 +63,7 @@ constexpr int kExitCalibration = 6;  // the transducer calibration before the ru
 struct Options {
   hmcl::sim::ScenarioRequest request;
   std::optional<std::string> csv, summary, log, plot, image;
+  std::optional<hmcl::sim::QemuLink> qemu_link;
   hmcl::sim::TargetSpec target;
   std::string target_text = "host";
   hmcl::sim::LockstepTimeouts link_timeouts;
@@ -70,7 +73,8 @@ struct Options {
 const char* kUsage =
     "usage: hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step | FILE.json] [--set key=value ...]\n"
     "                [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH]\n"
-    "                [--quiet] [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n";
+    "                [--quiet] [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n"
+    "                [--qemu-link semihosting|uart]\n";
 
 // Bad input: exit 2 before any output exists. Only called before the run.
 [[noreturn]] void input_error(const std::string& message) {
@@ -135,6 +139,12 @@ Options parse(int argc, char** argv) {
       }
     } else if (arg == "--image") {
       o.image = args.value();
+    } else if (arg == "--qemu-link") {
+      try {
+        o.qemu_link = hmcl::sim::parse_qemu_link(args.value());
+      } catch (const std::invalid_argument& e) {
+        usage_error(e.what());
+      }
     } else if (arg == "--quiet") {
       o.quiet = true;
     } else if (args.is_option()) {
@@ -151,6 +161,9 @@ Options parse(int argc, char** argv) {
   }
   if (o.image && o.target.kind != hmcl::sim::TargetSpec::Kind::qemu) {
     usage_error("--image names the firmware for --target qemu; the target is " + o.target_text);
+  }
+  if (o.qemu_link && o.target.kind != hmcl::sim::TargetSpec::Kind::qemu) {
+    usage_error("--qemu-link chooses the link for --target qemu; the target is " + o.target_text);
   }
   return o;
 }
@@ -367,6 +380,7 @@ std::unique_ptr<hmcl::sim::Drive> make_target_drive(const Options& o, const hmcl
       hmcl::sim::QemuOptions qemu;
       qemu.program = environment_or("HMCL_QEMU", qemu.program);
       qemu.image = *o.image;
+      qemu.link = o.qemu_link.value_or(qemu.link);
       return std::make_unique<hmcl::sim::LockstepDrive>(s, hmcl::sim::start_qemu(qemu), log, o.link_timeouts);
     }
     case Kind::serial:

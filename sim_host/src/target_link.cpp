@@ -9,11 +9,14 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -73,9 +76,44 @@ std::string find_program(const std::string& name) {
   return {};
 }
 
-class QemuLink final : public ByteLink {
+// The semihosting link's two FIFOs (boards/qemu-mps2-an500, board.hpp), in a
+// private folder that goes as soon as both ends are open (or with the link).
+class LinkFifos {
  public:
-  explicit QemuLink(const QemuOptions& options) : options_(options) {
+  LinkFifos() {
+    char folder_template[] = "/tmp/hmcl-link-XXXXXX";
+    if (::mkdtemp(folder_template) == nullptr) {
+      throw LinkError("cannot create a folder for the link's FIFOs: " + errno_text());
+    }
+    folder_ = folder_template;
+    from_target_ = folder_ + "/from-target";
+    to_target_ = folder_ + "/to-target";
+    for (const std::string& fifo : {from_target_, to_target_}) {
+      if (::mkfifo(fifo.c_str(), 0600) != 0) {
+        const std::string reason = errno_text();
+        remove();
+        throw LinkError("cannot create the link FIFO " + fifo + ": " + reason);
+      }
+    }
+  }
+  ~LinkFifos() { remove(); }
+  const std::string& from_target() const { return from_target_; }
+  const std::string& to_target() const { return to_target_; }
+  void remove() {
+    if (folder_.empty()) return;
+    ::unlink(from_target_.c_str());
+    ::unlink(to_target_.c_str());
+    ::rmdir(folder_.c_str());
+    folder_.clear();
+  }
+
+ private:
+  std::string folder_, from_target_, to_target_;
+};
+
+class QemuProcessLink final : public ByteLink {
+ public:
+  explicit QemuProcessLink(const QemuOptions& options) : options_(options) {
     program_path_ = find_program(options.program);
     if (program_path_.empty()) {
       throw LinkError("QEMU not found: '" + options.program +
@@ -84,25 +122,44 @@ class QemuLink final : public ByteLink {
     }
     if (const auto problem = qemu_image_problem(options.image)) throw LinkError(*problem);
     ::signal(SIGPIPE, SIG_IGN);  // a dead QEMU must be an error message, not a silent exit
-    int to_qemu[2], from_qemu[2];
-    if (::pipe2(to_qemu, O_CLOEXEC) != 0 || ::pipe2(from_qemu, O_CLOEXEC) != 0) {
-      throw LinkError("cannot create pipes to QEMU: " + errno_text());
-    }
     char stderr_template[] = "/tmp/hmcl-qemu-stderr-XXXXXX";
     stderr_fd_ = ::mkostemp(stderr_template, O_CLOEXEC);
     if (stderr_fd_ >= 0) ::unlink(stderr_template);  // kept open, read back when QEMU fails
 
     const std::string icount = "shift=" + std::to_string(options.icount_shift) + ",sleep=on";
-    std::vector<std::string> arguments{program_path_, "-M", "mps2-an500", "-nographic", "-monitor", "none",
-                                       "-chardev", "stdio,id=link,signal=off", "-serial", "chardev:link",
-                                       "-semihosting-config", "enable=on,target=native", "-icount", icount,
-                                       "-kernel", options.image};
+    std::vector<std::string> arguments{program_path_, "-M", "mps2-an500", "-nographic", "-monitor", "none"};
+    // The child's stdin and stdout: the UART's pipes, or nothing (the
+    // semihosting link's QEMU has no use for them; what it prints goes with its stderr).
+    int child_stdin = -1, child_stdout = -1;
+    if (options.link == QemuLink::uart) {
+      int to_qemu[2], from_qemu[2];
+      if (::pipe2(to_qemu, O_CLOEXEC) != 0 || ::pipe2(from_qemu, O_CLOEXEC) != 0) {
+        throw LinkError("cannot create pipes to QEMU: " + errno_text());
+      }
+      child_stdin = to_qemu[0];
+      child_stdout = from_qemu[1];
+      to_qemu_ = to_qemu[1];
+      from_qemu_ = from_qemu[0];
+      arguments.insert(arguments.end(), {"-chardev", "stdio,id=link,signal=off", "-serial", "chardev:link",
+                                         "-semihosting-config", "enable=on,target=native"});
+    } else {
+      fifos_.emplace();
+      // Open now, before QEMU: the firmware's open of it for writing never waits.
+      from_qemu_ = ::open(fifos_->from_target().c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+      if (from_qemu_ < 0) throw LinkError("cannot open the link FIFO " + fifos_->from_target() + ": " + errno_text());
+      child_stdin = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+      child_stdout = stderr_fd_;
+      arguments.insert(arguments.end(), {"-serial", "null", "-semihosting-config",
+                                         "enable=on,target=native,arg=semihosting-link,arg=" + fifos_->from_target() +
+                                             ",arg=" + fifos_->to_target()});
+    }
+    arguments.insert(arguments.end(), {"-icount", icount, "-kernel", options.image});
     pid_ = ::fork();
     if (pid_ < 0) throw LinkError("cannot start QEMU: " + errno_text());
     if (pid_ == 0) {
       ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive hmcl-sim
-      ::dup2(to_qemu[0], STDIN_FILENO);
-      ::dup2(from_qemu[1], STDOUT_FILENO);
+      if (child_stdin >= 0) ::dup2(child_stdin, STDIN_FILENO);
+      if (child_stdout >= 0) ::dup2(child_stdout, STDOUT_FILENO);
       if (stderr_fd_ >= 0) ::dup2(stderr_fd_, STDERR_FILENO);
       std::vector<char*> argv;
       for (auto& a : arguments) argv.push_back(a.data());
@@ -110,15 +167,16 @@ class QemuLink final : public ByteLink {
       ::execv(program_path_.c_str(), argv.data());
       std::_Exit(127);
     }
-    ::close(to_qemu[0]);
-    ::close(from_qemu[1]);
-    to_qemu_ = to_qemu[1];
-    from_qemu_ = from_qemu[0];
-    set_nonblocking(to_qemu_);
+    if (child_stdin >= 0) ::close(child_stdin);
+    if (options.link == QemuLink::uart) {
+      ::close(child_stdout);
+      set_nonblocking(to_qemu_);
+      connected_ = true;
+    }
     set_nonblocking(from_qemu_);
   }
 
-  ~QemuLink() override {
+  ~QemuProcessLink() override {
     if (to_qemu_ >= 0) ::close(to_qemu_);
     if (from_qemu_ >= 0) ::close(from_qemu_);
     if (pid_ > 0 && !reaped_) {
@@ -132,6 +190,9 @@ class QemuLink final : public ByteLink {
   }
 
   void write(std::span<const std::uint8_t> bytes) override {
+    if (!connected(milliseconds(10'000))) {
+      throw LinkError("QEMU did not open the link's FIFO " + fifos_->to_target() + " within 10000 ms" + exit_report());
+    }
     try {
       write_all(to_qemu_, bytes, milliseconds(10'000), "QEMU");
     } catch (const LinkError& e) {
@@ -140,6 +201,10 @@ class QemuLink final : public ByteLink {
   }
 
   std::size_t read(std::span<std::uint8_t> buffer, milliseconds timeout) override {
+    if (!connected(timeout)) return 0;
+    // Waiting first: a reply is never there yet when the drive asks for it
+    // (a read would only fail with EAGAIN, one system call more per period).
+    if (wait_for(from_qemu_, POLLIN, timeout) == 0) return 0;
     for (;;) {
       const ssize_t n = ::read(from_qemu_, buffer.data(), buffer.size());
       if (n > 0) return static_cast<std::size_t>(n);
@@ -152,10 +217,39 @@ class QemuLink final : public ByteLink {
 
   std::string describe() const override {
     return "QEMU (" + program_path_ + " -M mps2-an500 -icount shift=" + std::to_string(options_.icount_shift) +
-           ", image " + options_.image + ")";
+           ", image " + options_.image +
+           (options_.link == QemuLink::uart ? ", link UART 0" : ", link semihosting FIFOs") + ")";
   }
 
  private:
+  // Whether the semihosting link's FIFOs are open both ways, waiting at
+  // most `within` for the firmware to open them (the UART's pipes always
+  // are). The firmware opens the FIFO it writes first, which we hold open
+  // for reading, so once it also has the other open for reading our
+  // non-blocking open of it for writing succeeds: until then it fails with
+  // ENXIO. Throws when QEMU exits first.
+  // (A reader thread and a writer thread may both be the first to ask.)
+  bool connected(milliseconds within) {
+    if (connected_.load(std::memory_order_acquire)) return true;
+    const std::lock_guard lock(connect_mutex_);
+    if (to_qemu_ >= 0) return true;
+    const auto deadline = std::chrono::steady_clock::now() + within;
+    for (;;) {
+      to_qemu_ = ::open(fifos_->to_target().c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+      if (to_qemu_ >= 0) {
+        fifos_->remove();
+        connected_.store(true, std::memory_order_release);
+        return true;
+      }
+      if (errno != ENXIO && errno != EINTR) {
+        throw LinkError("cannot open the link FIFO " + fifos_->to_target() + ": " + errno_text());
+      }
+      if (reap(milliseconds(0))) throw LinkError("the target closed the link" + exit_report());
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      std::this_thread::sleep_for(milliseconds(1));
+    }
+  }
+
   bool reap(milliseconds within) {
     const auto deadline = std::chrono::steady_clock::now() + within;
     while (true) {
@@ -200,6 +294,9 @@ class QemuLink final : public ByteLink {
   }
 
   QemuOptions options_;
+  std::optional<LinkFifos> fifos_;  // the semihosting link's
+  std::mutex connect_mutex_;
+  std::atomic<bool> connected_{false};  // to_qemu_ is open (the UART's pipe at once)
   std::string program_path_;
   pid_t pid_ = -1;
   int to_qemu_ = -1;
@@ -313,6 +410,12 @@ TargetSpec parse_target(const std::string& text) {
   throw std::invalid_argument("--target must be host, qemu or serial:DEVICE[@BAUD], got '" + text + "'");
 }
 
+QemuLink parse_qemu_link(const std::string& text) {
+  if (text == "semihosting") return QemuLink::semihosting;
+  if (text == "uart") return QemuLink::uart;
+  throw std::invalid_argument("--qemu-link must be semihosting or uart, got '" + text + "'");
+}
+
 std::optional<std::string> qemu_image_problem(const std::string& image) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(image, ec)) {
@@ -324,7 +427,7 @@ std::optional<std::string> qemu_image_problem(const std::string& image) {
   return std::nullopt;
 }
 
-std::unique_ptr<ByteLink> start_qemu(const QemuOptions& options) { return std::make_unique<QemuLink>(options); }
+std::unique_ptr<ByteLink> start_qemu(const QemuOptions& options) { return std::make_unique<QemuProcessLink>(options); }
 
 std::unique_ptr<ByteLink> open_serial_port(const std::string& device, std::uint32_t baud) {
   (void)termios_speed(baud);  // an unknown rate fails before the port is touched

@@ -20,6 +20,10 @@ if(NOT EXISTS ${hmcl_qemu_firmware})
                  "qemu preset is built (cmake --preset qemu && cmake --build --preset qemu)")
 endif()
 
+# The lockstep runs use the board's default link, the semihosting FIFOs
+# (docs/firmware.md, "The link"); the UART link has a run of its own below,
+# and both links take the floods.
+#
 # One 60 s lockstep run of pv (60 000 periods) gives the log and the summary
 # the checks below read; the host runs to compare with are fast. Each run
 # deletes its outputs first (--fresh) and each check requires the fixtures
@@ -106,9 +110,23 @@ add_test(NAME qemu_lockstep_calibration_summary_equals_host_float_core
 set_tests_properties(qemu_lockstep_calibration_summary_equals_host_float_core PROPERTIES
   FIXTURES_REQUIRED "qemu_calibration_run;host_float_calibration_run")
 
+# The UART link (--qemu-link uart): 3 s of pv (the filter's start, three
+# beats; a byte per interrupt is ≈ 30 times slower than the FIFOs), bit for
+# bit with the host float core like the 60 s run on the default link.
+add_test(NAME qemu_lockstep_uart_pv_3s_run
+  COMMAND ${run_test} --qemu --fresh ${work}/pv-qemu-uart.log ${hmcl_qemu_firmware}
+          -- ${sim} --scenario pv --duration 3 --set summary_beats=1 --target qemu --qemu-link uart
+          --image ${hmcl_qemu_firmware} --log ${work}/pv-qemu-uart.log --quiet)
+set_tests_properties(qemu_lockstep_uart_pv_3s_run PROPERTIES FIXTURES_SETUP qemu_uart_pv_run TIMEOUT 600)
+add_test(NAME qemu_lockstep_uart_pv_3s_bit_exact
+  COMMAND ${run_test} ${work}/pv-qemu-uart.log
+          -- python3 ${check_replay} ${replay} ${work}/pv-qemu-uart.log --board qemu-mps2-an500 --periods 3000)
+set_tests_properties(qemu_lockstep_uart_pv_3s_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_uart_pv_run)
+
 # Each failure must end with exit status 3 and its message; the script's
 # `timeout` is only a hang guard (it fails with "hung"), never a speed check.
-foreach(failure IN ITEMS qemu_missing image_missing no_hello exits_before_hello dies_mid_run)
+foreach(failure IN ITEMS qemu_missing image_missing no_hello exits_before_hello dies_mid_run
+                         exits_before_hello_on_uart dies_mid_run_on_uart)
   add_test(NAME qemu_lockstep_fails_clearly_when_${failure}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_failure_cases.sh ${failure} ${sim} ${hmcl_qemu_firmware}
             ${hmcl_qemu_unit_tests} ${work})
@@ -122,10 +140,13 @@ endforeach()
 find_package(Threads REQUIRED)
 add_executable(hmcl-link-flood link_flood.cpp)
 target_link_libraries(hmcl-link-flood PRIVATE hmcl::sim hmcl::core Threads::Threads)
-foreach(frames IN ITEMS 600 10000)
-  add_test(NAME qemu_link_flood_${frames}_frames
-    COMMAND ${run_test} --qemu ${hmcl_qemu_firmware} -- $<TARGET_FILE:hmcl-link-flood> ${hmcl_qemu_firmware} ${frames})
-  set_tests_properties(qemu_link_flood_${frames}_frames PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
+foreach(link IN ITEMS semihosting uart)
+  foreach(frames IN ITEMS 600 10000)
+    add_test(NAME qemu_link_flood_${link}_${frames}_frames
+      COMMAND ${run_test} --qemu ${hmcl_qemu_firmware}
+              -- $<TARGET_FILE:hmcl-link-flood> ${hmcl_qemu_firmware} ${frames} ${link})
+    set_tests_properties(qemu_link_flood_${link}_${frames}_frames PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
+  endforeach()
 endforeach()
 
 get_property(hmcl_qemu_tests DIRECTORY PROPERTY TESTS)

@@ -9,7 +9,8 @@
 //   - the gaps in the target's own sequence numbers = the frames it counted
 //     as dropped;
 //   - nothing arrived broken either way.
-// usage: hmcl-link-flood IMAGE FRAMES     (QEMU: $HMCL_QEMU, else qemu-system-arm)
+// usage: hmcl-link-flood IMAGE FRAMES [semihosting|uart]   (the board's link, semihosting
+//        by default; QEMU: $HMCL_QEMU, else qemu-system-arm)
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -97,8 +98,8 @@ int fail(const std::string& why) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::printf("usage: hmcl-link-flood IMAGE FRAMES\n");
+  if (argc != 3 && argc != 4) {
+    std::printf("usage: hmcl-link-flood IMAGE FRAMES [semihosting|uart]\n");
     return 2;
   }
   const std::size_t frames = std::strtoul(argv[2], nullptr, 10);
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
   if (const char* qemu = std::getenv("HMCL_QEMU")) options.program = qemu;
 
   try {
+    if (argc == 4) options.link = sim::parse_qemu_link(argv[3]);
     const auto link = sim::start_qemu(options);
     Receiver receiver{*link};
     const auto wait_until = [&](auto done, std::chrono::seconds within) {

@@ -5,11 +5,15 @@
 # measured against the clock: `timeout` is only a hang guard (a case that
 # hits it fails as "hung"), generous for a slow, shared machine.
 #
-# usage: lockstep_failure_cases.sh CASE HMCL_SIM FIRMWARE_IMAGE UNIT_TEST_IMAGE WORKDIR
+# usage: lockstep_failure_cases.sh CASE[_on_uart] HMCL_SIM FIRMWARE_IMAGE UNIT_TEST_IMAGE WORKDIR
+# (CASE_on_uart: the same on the UART link, --qemu-link uart, rather than the
+# default semihosting link.)
 # exit 0: the case behaved; 1: it did not, or QEMU or an image it needs is
 # missing (never skipped).
 set -uo pipefail
 case_name=$1 sim=$2 firmware=$3 unit_tests=$4 work=$5
+link_options=()
+if [[ $case_name == *_on_uart ]]; then link_options=(--qemu-link uart); fi
 hang_guard_s=120
 mkdir -p "$work"
 rm -f "$work/$case_name".*
@@ -46,7 +50,7 @@ csv_rows() {  # rows (without the header) in the CSV file $1; 0 if none
   echo $(( lines > 1 ? lines - 1 : 0 ))
 }
 
-case "$case_name" in
+case "${case_name%_on_uart}" in
   qemu_missing)
     run env HMCL_QEMU=/nonexistent/qemu-system-arm "$sim" --scenario pv --target qemu --image "$firmware" --quiet
     expect 3 "QEMU not found: '/nonexistent/qemu-system-arm'"
@@ -64,7 +68,7 @@ case "$case_name" in
     ;;
   exits_before_hello)  # a real image that is not the lockstep firmware: prints text, exits
     need "$unit_tests"
-    run "$sim" --scenario pv --target qemu --image "$unit_tests" --quiet
+    run "$sim" --scenario pv --target qemu "${link_options[@]}" --image "$unit_tests" --quiet
     expect 3 "the target closed the link: QEMU exited with status 0.*while waiting for Hello"
     ;;
   dies_mid_run)  # QEMU killed once the run has written 100 CSV rows: the CSV and the log so far are kept
@@ -74,7 +78,7 @@ case "$case_name" in
     printf '#!/bin/sh\necho $$ >"%s"\nexec qemu-system-arm "$@"\n' "$pid_file" >"$work/dying-qemu.sh"
     chmod +x "$work/dying-qemu.sh"
     timeout -k 10 "$hang_guard_s" env HMCL_QEMU="$work/dying-qemu.sh" "$sim" --scenario pv --target qemu \
-      --image "$firmware" --csv "$csv" --log "$log" --quiet >"$work/$case_name.out" 2>&1 &
+      "${link_options[@]}" --image "$firmware" --csv "$csv" --log "$log" --quiet >"$work/$case_name.out" 2>&1 &
     sim_pid=$!
     # Wait (hang guard only) until the run in progress has written 100 rows.
     rows=0 waited=0

@@ -1,6 +1,7 @@
 // The byte link between hmcl-sim and a target running the firmware in
-// lockstep: the firmware under QEMU (its UART on QEMU's stdin/stdout), or a
-// real board on a serial port. Errors are LinkError (a RunError), with a
+// lockstep: the firmware under QEMU (two FIFOs it reads and writes by
+// semihosting, or its UART on QEMU's stdin/stdout), or a real board on a
+// serial port. Errors are LinkError (a RunError), with a
 // message that says what happened and what to do.
 #pragma once
 
@@ -43,18 +44,28 @@ struct TargetSpec {
 // Throws std::invalid_argument with a message naming what is wrong.
 TargetSpec parse_target(const std::string& text);
 
+// How the emulated board's link reaches QEMU (boards/qemu-mps2-an500, board.hpp):
+// semihosting: two FIFOs this process creates, which the firmware reads and
+//   writes whole frames at a time (SYS_READ, SYS_WRITE);
+// uart: CMSDK UART 0 on QEMU's stdin/stdout, one byte per interrupt.
+enum class QemuLink { semihosting, uart };
+// "semihosting" or "uart"; throws std::invalid_argument naming the choices.
+QemuLink parse_qemu_link(const std::string& text);
+
 struct QemuOptions {
   std::string program = "qemu-system-arm";  // a name looked up on PATH, or a path
   std::string image;                        // the lockstep firmware ELF
   unsigned icount_shift = 7;                // must match the image's (hal/mps2/.../systick.hpp)
+  QemuLink link = QemuLink::semihosting;
 };
 // Why `image` cannot be run (missing, unreadable); empty if it can.
 std::optional<std::string> qemu_image_problem(const std::string& image);
 
 // Starts `qemu-system-arm -M mps2-an500 -nographic -kernel <image>` with
-// -icount shift=N (deterministic instruction counts), semihosting for the
-// exit status, no monitor, and UART 0 on QEMU's stdin/stdout (pipes to us).
-// QEMU is killed when the link is destroyed, and dies with this process.
+// -icount shift=N (deterministic instruction counts), semihosting (the exit
+// status, and the semihosting link's FIFOs on its command line), no
+// monitor, and UART 0 on QEMU's stdin/stdout (pipes to us) for the uart
+// link. QEMU is killed when the link is destroyed, and dies with this process.
 std::unique_ptr<ByteLink> start_qemu(const QemuOptions& options);
 
 // Opens a serial port in raw mode (8N1, no flow control) at `baud`.

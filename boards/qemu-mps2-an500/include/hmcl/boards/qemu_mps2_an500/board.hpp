@@ -4,10 +4,13 @@
 // There are no sensors and no valves: the host's plant is the bench. The
 // sensor samples arrive over the serial link as SensorSample frames (one
 // frame = one control period) and the valve codes leave in the ValveCommand
-// that answers it (docs/formats.md, "Lockstep"). The link is CMSDK UART 0,
-// which QEMU connects to its first -serial character device; SysTick counts
-// the step's instructions (mps2/systick.hpp); semihosting is used only to
-// exit with a status (the unit-test image, and the fault path).
+// that answers it (docs/formats.md, "Lockstep"). The link is one of two,
+// chosen at boot (peripherals.hpp, LockstepLink): two host FIFOs read and
+// written by semihosting, whole frames at a time, when QEMU's semihosting
+// command line names them (what hmcl-sim does by default), else CMSDK UART 0,
+// which QEMU connects to its first -serial character device. SysTick counts
+// the step's instructions (mps2/systick.hpp); semihosting also gives the
+// exit status (the unit-test image, and the fault path).
 //
 // Everything a configuration blob must agree with is the STM32 board's, so
 // that one blob (the pv scenario's, the STM32 board's built-in default)
@@ -57,6 +60,13 @@ inline constexpr std::uint32_t kLinkBaud = reference_board::kVcpBaud;
 // period's batch (Application::kMaxBatchSize, 261 B) plus one more in flight.
 inline constexpr std::size_t kLinkRxCapacity = 512;
 inline constexpr std::size_t kLinkTxCapacity = 1024;
+
+// The semihosting link: QEMU's semihosting command line (`-semihosting-config
+// enable=on,target=native,arg=semihosting-link,arg=TO_HOST,arg=FROM_HOST`)
+// is this word and the two FIFOs, the one the target writes first. Any
+// other command line (none, or a test image's) leaves the link on UART 0.
+inline constexpr std::string_view kSemihostingLinkWord = "semihosting-link";
+inline constexpr std::size_t kCommandLineCapacity = 512;  // the word and two paths
 
 // UART 0's interrupts (mps2/memory_map.hpp): priorities 0 = most urgent.
 inline constexpr std::uint8_t kPriorityUartRx = 1;
