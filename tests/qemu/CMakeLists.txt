@@ -122,6 +122,19 @@ add_test(NAME qemu_lockstep_uart_pv_3s_bit_exact
   COMMAND ${run_test} ${work}/pv-qemu-uart.log
           -- python3 ${check_replay} ${replay} ${work}/pv-qemu-uart.log --board qemu-mps2-an500 --periods 3000)
 set_tests_properties(qemu_lockstep_uart_pv_3s_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_uart_pv_run)
+# The same 3 s on the default link writes the same log, byte for byte: the
+# same frames, the same instruction counts in them (the link is outside the
+# timed step).
+add_test(NAME qemu_lockstep_semihosting_pv_3s_run
+  COMMAND ${run_test} --qemu --fresh ${work}/pv-qemu-semihosting-3s.log ${hmcl_qemu_firmware}
+          -- ${sim} --scenario pv --duration 3 --set summary_beats=1 --target qemu --qemu-link semihosting
+          --image ${hmcl_qemu_firmware} --log ${work}/pv-qemu-semihosting-3s.log --quiet)
+set_tests_properties(qemu_lockstep_semihosting_pv_3s_run PROPERTIES FIXTURES_SETUP qemu_semihosting_3s_run TIMEOUT 600)
+add_test(NAME qemu_lockstep_both_links_write_the_same_log
+  COMMAND ${run_test} ${work}/pv-qemu-uart.log ${work}/pv-qemu-semihosting-3s.log
+          -- ${CMAKE_COMMAND} -E compare_files ${work}/pv-qemu-uart.log ${work}/pv-qemu-semihosting-3s.log)
+set_tests_properties(qemu_lockstep_both_links_write_the_same_log PROPERTIES
+  FIXTURES_REQUIRED "qemu_uart_pv_run;qemu_semihosting_3s_run")
 
 # Each failure must end with exit status 3 and its message; the script's
 # `timeout` is only a hang guard (it fails with "hung"), never a speed check.

@@ -59,8 +59,10 @@ class SemihostingLink {
   }
 
  private:
-  std::int32_t to_host_ = -1;
-  std::int32_t from_host_ = -1;
+  // (Zero until open(): a link object that is all zeros stays in .bss,
+  // rather than taking its initial image, receive buffer included, in flash.)
+  std::int32_t to_host_ = 0;
+  std::int32_t from_host_ = 0;
   std::array<std::uint8_t, RxCapacity> received_{};
   std::size_t next_ = 0;
   std::size_t end_ = 0;

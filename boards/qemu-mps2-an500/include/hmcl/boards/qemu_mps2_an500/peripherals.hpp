@@ -120,16 +120,17 @@ class LockstepLink {
   // command line is not for this link. Named files that cannot be opened are
   // a host that asked for the link and cannot have it: exit with status 1.
   bool open_semihosting_link() {
-    const std::int32_t length = mps2::semihosting::command_line(command_line_);
-    if (length <= 0) return false;
+    std::array<char, kCommandLineCapacity> line{};  // needed only here: on the stack
+    const std::int32_t length = mps2::semihosting::command_line(line);
+    if (length <= 0 || static_cast<std::size_t>(length) >= line.size()) return false;
     std::array<std::string_view, 3> words{};
     std::size_t count = 0;
     std::size_t start = 0;
     for (std::size_t i = 0; i <= static_cast<std::size_t>(length); ++i) {
-      if (command_line_[i] != ' ' && command_line_[i] != '\0') continue;
-      command_line_[i] = '\0';  // each word NUL-terminated in place, as SYS_OPEN wants its path
+      if (line[i] != ' ' && line[i] != '\0') continue;
+      line[i] = '\0';  // each word NUL-terminated in place, as SYS_OPEN wants its path
       if (i > start && count == words.size()) return false;
-      if (i > start) words[count++] = std::string_view(&command_line_[start], i - start);
+      if (i > start) words[count++] = std::string_view(&line[start], i - start);
       start = i + 1;
     }
     if (count != words.size() || words[0] != kSemihostingLinkWord) return false;
@@ -141,7 +142,6 @@ class LockstepLink {
   bool on_files_ = false;
   LinkUart uart_;
   LinkFiles files_;
-  std::array<char, kCommandLineCapacity> command_line_{};
 };
 static_assert(hal::ReportsTransmitRoom<LockstepLink>);
 
