@@ -19,6 +19,7 @@ usage: firmware_benchmark.py HMCL_SIM QEMU_IMAGE_DIR DOC.md
 """
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -72,11 +73,16 @@ def lockstep_speed(sim, image, link, folder, duration_s=60):
     summary = Path(folder) / f"speed-{link}.json"
     load = os.getloadavg()[0]
     started = time.monotonic()
+    # hmcl-sim reaps QEMU, so the children's CPU time is both processes'.
+    cpu_before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run([sim, "--scenario", "pv", "--duration", str(duration_s), "--target", "qemu", "--qemu-link", link,
                     "--image", image, "--summary", str(summary), "--quiet"], check=True)
+    cpu_after = resource.getrusage(resource.RUSAGE_CHILDREN)
     process_s = time.monotonic() - started
+    cpu_s = (cpu_after.ru_utime + cpu_after.ru_stime) - (cpu_before.ru_utime + cpu_before.ru_stime)
     run_s = json.loads(summary.read_text())["wall_time_s"]
-    return {"link": link, "duration_s": duration_s, "run_s": run_s, "process_s": process_s, "load": load}
+    return {"link": link, "duration_s": duration_s, "run_s": run_s, "process_s": process_s, "cpu_s": cpu_s,
+            "load": load}
 
 
 def profile(image):
@@ -118,14 +124,15 @@ def tables(results, parts):
 def link_table(speeds):
     labels = {"semihosting": "semihosting FIFOs (default)", "uart": "UART 0 (`--qemu-link uart`)"}
     uart = next((r for r in speeds if r["link"] == "uart"), None)
-    rows = ["| pv, 60 s, firmware in QEMU in lockstep | link | real-time factor (the run) | per period | "
-            "whole process (QEMU start, upload: the ctest's wall time) | vs the UART link, same benchmark | load (1 min) |",
-            "|---|---|---|---|---|---|---|"]
+    rows = ["| pv, 60 s, firmware in QEMU in lockstep | link | real-time factor (the run, wall) | per period (wall) | "
+            "per CPU second (hmcl-sim + QEMU) | whole process (QEMU start, upload: the ctest's wall time) | "
+            "vs the UART link, same benchmark (whole process) | load (1 min) |",
+            "|---|---|---|---|---|---|---|---|"]
     for r in speeds:
         ratio = f"{uart['process_s'] / r['process_s']:.1f}× faster" if uart and r is not uart else "—"
         rows.append(f"| `hmcl-sim --scenario pv --duration 60 --target qemu` | {labels[r['link']]} | "
                     f"{r['duration_s'] / r['run_s']:.1f}× | {r['run_s'] / (r['duration_s'] * 1000) * 1e6:.0f} µs | "
-                    f"{r['process_s']:.1f} s | {ratio} | {r['load']:.1f} |")
+                    f"{r['duration_s'] / r['cpu_s']:.1f}× | {r['process_s']:.1f} s | {ratio} | {r['load']:.1f} |")
     return "\n".join(rows)
 
 
