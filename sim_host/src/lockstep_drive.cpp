@@ -128,7 +128,12 @@ template <telemetry::WireMessage M>
 void LockstepDrive::send(const M& message, std::uint32_t* sequence_out) {
   const std::uint32_t sequence = next_sequence_++;
   const WireFrame wire = wire_bytes(message, sequence);
-  link_->write(wire.span());
+  try {
+    link_->write(wire.span());
+  } catch (const LinkError& e) {
+    throw LinkError(std::string(e.what()) + " (while sending a " + M::kName + ", sequence " +
+                    std::to_string(sequence) + ")");
+  }
   if (log_) log_->record(wire.span());
   if (sequence_out) *sequence_out = sequence;
 }

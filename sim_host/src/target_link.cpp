@@ -49,6 +49,7 @@ void write_all(int fd, std::span<const std::uint8_t> bytes, milliseconds timeout
       continue;
     }
     if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno == EPIPE) throw LinkError("the target closed the link");  // (no reader left: it exited)
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
       if (wait_for(fd, POLLOUT, timeout) == 0) {
         throw LinkError(who + " stopped taking bytes (nothing read for " + std::to_string(timeout.count()) + " ms)");

@@ -75,9 +75,9 @@ case "${case_name%_on_uart}" in
     need "$firmware"
     csv="$work/$case_name.csv" log="$work/$case_name.log" pid_file="$work/$case_name.qemu-pid"
     # The wrapper records QEMU's pid (exec keeps it) so that this script can kill QEMU itself.
-    printf '#!/bin/sh\necho $$ >"%s"\nexec qemu-system-arm "$@"\n' "$pid_file" >"$work/dying-qemu.sh"
-    chmod +x "$work/dying-qemu.sh"
-    timeout -k 10 "$hang_guard_s" env HMCL_QEMU="$work/dying-qemu.sh" "$sim" --scenario pv --target qemu \
+    printf '#!/bin/sh\necho $$ >"%s"\nexec qemu-system-arm "$@"\n' "$pid_file" >"$work/$case_name-qemu.sh"
+    chmod +x "$work/$case_name-qemu.sh"
+    timeout -k 10 "$hang_guard_s" env HMCL_QEMU="$work/$case_name-qemu.sh" "$sim" --scenario pv --target qemu \
       "${link_options[@]}" --image "$firmware" --csv "$csv" --log "$log" --quiet >"$work/$case_name.out" 2>&1 &
     sim_pid=$!
     # Wait (hang guard only) until the run in progress has written 100 rows.
@@ -100,7 +100,8 @@ case "${case_name%_on_uart}" in
     output=$(cat "$work/$case_name.out")
     echo "$output"
     hung "$status"
-    expect 3 "the target closed the link: QEMU (exited with status 137|was killed by signal 9).*while waiting for"
+    # (reading its reply or writing the next sample, whichever notices first)
+    expect 3 "the target closed the link: QEMU (exited with status 137|was killed by signal 9).*while (waiting for|sending)"
     if [ -e "$csv" ] || [ -e "$log" ]; then echo "FAIL: the failed run left a whole $csv or $log"; exit 1; fi
     for kept in "$csv.partial" "$log.partial"; do
       if [ ! -s "$kept" ]; then echo "FAIL: $kept was not kept"; exit 1; fi
