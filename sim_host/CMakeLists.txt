@@ -13,7 +13,8 @@ add_library(hmcl_sim STATIC
   src/link_log.cpp
   src/target_link.cpp
   src/lockstep_drive.cpp
-  src/replay.cpp)
+  src/replay.cpp
+  src/fit.cpp)
 add_library(hmcl::sim ALIAS hmcl_sim)
 target_include_directories(hmcl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The firmware's Application on the HAL fakes is the host's logged target (lockstep_drive.cpp).

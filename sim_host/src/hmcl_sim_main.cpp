@@ -1,16 +1,20 @@
 // hmcl-sim: runs a scenario of the bench and writes what happened.
-//   hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step | FILE.json] [--set key=value ...]
+//   hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step|normotensive-70|hypertensive-70 | FILE.json] [--set key=value ...]
 //            [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH] [--quiet]
 //            [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]
+//            [--fit TARGETS --fit-output OUT.json]
 // --target: who runs the controller. host (default): the core in this
 // process. qemu: the firmware on an emulated Cortex-M7 (QEMU mps2-an500),
 // in lockstep with the plant over its serial link. serial:DEVICE: the same
 // with a board on a serial port. --image: the QEMU firmware image (default
 // HMCL_QEMU_IMAGE, else the qemu preset's build); HMCL_QEMU names the QEMU
 // program. --log: every frame that crossed the link (docs/formats.md, Logs).
+// --fit: finds the settings that meet hemodynamic targets (docs/control.md
+// §10) by closed-loop runs on the host, and writes them as a scenario file.
 // Exit codes: 0 done, 2 bad input (message names the key or file; nothing is
 // written), 3 the run failed (integration, or the target: missing, silent,
-// faulted, a bad frame; an output or stdout could not be written), 4 the plot
+// faulted, a bad frame; an output or stdout could not be written; --fit: a
+// target not reached, nothing written, is bad input too), 4 the plot
 // could not be made, 5 the supervisor latched a fault.
 #include <spawn.h>
 #include <stdlib.h>
@@ -35,6 +39,7 @@
 #include "hmcl/sim/command_line.hpp"
 #include "hmcl/sim/output_file.hpp"
 #include "hmcl/sim/drive.hpp"
+#include "hmcl/sim/fit.hpp"
 #include "hmcl/sim/link_log.hpp"
 #include "hmcl/sim/lockstep_drive.hpp"
 #include "hmcl/sim/run.hpp"
@@ -61,6 +66,8 @@ constexpr int kExitCalibration = 6;  // the transducer calibration before the ru
 struct Options {
   hmcl::sim::ScenarioRequest request;
   std::optional<std::string> csv, summary, log, plot, image;
+  std::optional<hmcl::sim::FitTargets> fit;
+  std::optional<std::string> fit_output;
   hmcl::sim::TargetSpec target;
   std::string target_text = "host";
   hmcl::sim::LockstepTimeouts link_timeouts;
@@ -68,9 +75,11 @@ struct Options {
 };
 
 const char* kUsage =
-    "usage: hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step | FILE.json] [--set key=value ...]\n"
+    "usage: hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step|normotensive-70|hypertensive-70 | FILE.json] [--set key=value ...]\n"
     "                [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH]\n"
-    "                [--quiet] [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n";
+    "                [--quiet] [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n"
+    "                [--fit name=value[,name=value...] --fit-output OUT.json]\n"
+    "  --fit targets: heart_rate_bpm, co_l_min, map_mmhg, sbp_mmhg, dbp_mmhg, systolic_fraction\n";
 
 // Bad input: exit 2 before any output exists. Only called before the run.
 [[noreturn]] void input_error(const std::string& message) {
@@ -135,6 +144,14 @@ Options parse(int argc, char** argv) {
       }
     } else if (arg == "--image") {
       o.image = args.value();
+    } else if (arg == "--fit") {
+      try {
+        o.fit = hmcl::sim::parse_fit_targets(args.value(true));
+      } catch (const std::invalid_argument& e) {
+        usage_error(e.what());
+      }
+    } else if (arg == "--fit-output") {
+      o.fit_output = args.value();
     } else if (arg == "--quiet") {
       o.quiet = true;
     } else if (args.is_option()) {
@@ -149,6 +166,16 @@ Options parse(int argc, char** argv) {
     usage_error("give a scenario file or --scenario NAME, not both ('" + *o.request.file + "', --scenario " +
                 *o.request.name + ")");
   }
+  if (o.fit && !o.fit_output) usage_error("--fit needs --fit-output OUT.json (where the fitted scenario goes)");
+  if (o.fit_output && !o.fit) usage_error("--fit-output names the file --fit writes; give --fit TARGETS");
+  if (o.fit) {
+    // The fit's trials run on the host; the scenario it writes runs anywhere.
+    for (const auto& [flag, given] : {std::pair{"--csv", bool(o.csv)}, std::pair{"--summary", bool(o.summary)},
+                                      std::pair{"--log", bool(o.log)}, std::pair{"--plot", bool(o.plot)},
+                                      std::pair{"--target", o.target.kind != hmcl::sim::TargetSpec::Kind::host}}) {
+      if (given) usage_error(std::string(flag) + " does not go with --fit: run the scenario --fit writes with it");
+    }
+  }
   if (o.image && o.target.kind != hmcl::sim::TargetSpec::Kind::qemu) {
     usage_error("--image names the firmware for --target qemu; the target is " + o.target_text);
   }
@@ -160,7 +187,8 @@ Options parse(int argc, char** argv) {
 void check_outputs(const Options& o, std::vector<hmcl::sim::FileUse> inputs) {
   std::vector<hmcl::sim::FileUse> uses = std::move(inputs);
   for (const auto& [flag, path] : {std::pair{"--csv", &o.csv}, std::pair{"--summary", &o.summary},
-                                   std::pair{"--log", &o.log}, std::pair{"--plot", &o.plot}}) {
+                                   std::pair{"--log", &o.log}, std::pair{"--plot", &o.plot},
+                                   std::pair{"--fit-output", &o.fit_output}}) {
     if (!*path) continue;
     if (const auto problem = hmcl::sim::output_path_problem(**path)) input_error(std::string(flag) + " " + *problem);
     // Written in place (/dev/null, a FIFO), outputs may share a device.
@@ -226,27 +254,13 @@ class ScratchFolder {
   std::string path_, problem_;
 };
 
-// "overpressure, sensor_implausible on p_ao_gas": the faults a run latched,
-// with the channels sensor_implausible latched on.
-std::string fault_list(const hmcl::sim::RunSummary& r) {
-  std::string names;
-  for (unsigned bit = 0; bit < hmcl::safety::faults::kCount; ++bit) {
-    if (!(r.fault_code & (1u << bit))) continue;
-    names += (names.empty() ? "" : ", ") + std::string(hmcl::safety::faults::name(bit));
-    if ((1u << bit) != hmcl::safety::faults::kSensorImplausible) continue;
-    const auto channels = r.implausible_channels();
-    for (std::size_t i = 0; i < channels.size(); ++i) names += (i == 0 ? " on " : " and ") + std::string(channels[i]);
-  }
-  return names;
-}
-
 // "FAULT at t = 6.050 s: sensor_implausible on p_ao_gas — " before the
 // figures of a run the supervisor stopped; empty for one it did not.
 std::string fault_mark(const hmcl::sim::RunSummary& r) {
   if (r.fault_code == 0) return "";
   char time[32];
   std::snprintf(time, sizeof time, "%.3f", r.first_fault_s);
-  return "FAULT at t = " + std::string(time) + " s: " + fault_list(r) + " — ";
+  return "FAULT at t = " + std::string(time) + " s: " + r.fault_list() + " — ";
 }
 
 void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r) {
@@ -459,6 +473,48 @@ void for_each_run(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& sum
   for (std::size_t i = 0; i < summary.sweep.size(); ++i) visit(sweep_run_name(s, i), summary.sweep[i]);
 }
 
+// --fit: the trials, one line each, then the scenario file; a target not
+// reached is bad input (exit 2) and writes nothing.
+int run_fit(const Options& o, const hmcl::sim::Scenario& scenario) {
+  std::string name = std::filesystem::path(*o.fit_output).stem().string();
+  if (name.empty()) name = "fitted";
+  hmcl::sim::FitOutcome outcome;
+  try {
+    outcome = hmcl::sim::fit_scenario(scenario, *o.fit, name, [&](const std::string& line) {
+      if (!o.quiet) std::printf("%s\n", line.c_str());
+    });
+  } catch (const hmcl::sim::ConfigError& e) {
+    input_error(e.what());
+  } catch (const std::exception& e) {  // RunError: a trial could not be integrated
+    std::cerr << "hmcl-sim: --fit: run failed: " << e.what() << "\nhmcl-sim: nothing written\n";
+    return kExitRun;
+  }
+  if (!outcome.reached) {
+    std::cerr << "hmcl-sim: --fit: target not reached: " << outcome.failure << "\nhmcl-sim: nothing written to '"
+              << *o.fit_output << "'\n";
+    return kExitUsage;
+  }
+  try {
+    hmcl::sim::write_file_atomically(*o.fit_output, outcome.scenario_file.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    std::cerr << "hmcl-sim: error: " << e.what() << "\n";
+    return kExitRun;
+  }
+  if (!o.quiet) {
+    std::printf("fit reached in %d runs (%.2f s): wrote %s\n", outcome.runs, outcome.wall_time_s,
+                o.fit_output->c_str());
+  }
+  if (const auto limit = outcome.final_trial.summary.authority_limit()) {
+    std::cerr << "hmcl-sim: warning: the fitted scenario meets its targets but is " << limit->name << " in "
+              << std::lround(100.0 * limit->fraction) << " % of the summary beats: " << limit->hint << "\n";
+  }
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::cerr << "hmcl-sim: error: cannot write to standard output (disk full?)\n";
+    return kExitRun;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -477,6 +533,7 @@ int main(int argc, char** argv) {
   } catch (const hmcl::sim::ConfigError& e) {
     input_error(e.what());
   }
+  if (o.fit) return run_fit(o, scenario);
   const bool on_target = o.target.kind != hmcl::sim::TargetSpec::Kind::host;
   if ((o.log || on_target) && scenario.drive != hmcl::sim::DriveKind::closed_loop) {
     input_error((on_target ? "--target " + o.target_text : std::string("--log")) +
@@ -570,7 +627,7 @@ int main(int argc, char** argv) {
   std::string faulted;  // "the run at 60 bpm (overpressure), ..."
   for_each_run(scenario, summary, [&](const std::string& run, const hmcl::sim::RunSummary& r) {
     if (r.fault_code != 0) {
-      faulted += (faulted.empty() ? "" : ", ") + run + " (" + fault_list(r) + ")";
+      faulted += (faulted.empty() ? "" : ", ") + run + " (" + r.fault_list() + ")";
     } else if (r.beats < scenario.summary_beats) {  // the scenario was checked to hold enough, but for stops
       std::cerr << "hmcl-sim: warning: the summary of " << run << " covers " << r.beats
                 << " complete beats, fewer than summary_beats = " << scenario.summary_beats

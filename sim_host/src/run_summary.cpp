@@ -81,6 +81,18 @@ std::vector<const char*> RunSummary::implausible_channels() const {
   return names;
 }
 
+std::string RunSummary::fault_list() const {
+  std::string names;
+  for (unsigned bit = 0; bit < safety::faults::kCount; ++bit) {
+    if (!(fault_code & (1u << bit))) continue;
+    names += (names.empty() ? "" : ", ") + std::string(safety::faults::name(bit));
+    if ((1u << bit) != safety::faults::kSensorImplausible) continue;
+    const auto channels = implausible_channels();
+    for (std::size_t i = 0; i < channels.size(); ++i) names += (i == 0 ? " on " : " and ") + std::string(channels[i]);
+  }
+  return names;
+}
+
 nlohmann::json RunSummary::to_json() const {
   // One key says whether anything faulted; each sweep entry says where.
   unsigned faults_of_every_run = fault_code;

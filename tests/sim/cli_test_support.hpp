@@ -2,9 +2,12 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace hmcl::test {
@@ -38,5 +41,32 @@ inline CommandResult run_tool(const std::string& program, const std::string& arg
 inline CommandResult run_tool_with_full_stdout(const std::string& program, const std::string& args) {
   return run_shell(tool_path(program) + " " + args + " 2>&1 >/dev/full");
 }
+
+// A private folder for a test's files, removed with them; outputs are named
+// out… so that a test can check none was left behind.
+class ScratchDir {
+ public:
+  ScratchDir() : path_(std::filesystem::temp_directory_path() / ("hmcl-cli-" + std::to_string(::getpid()) + "-" +
+                                                    std::to_string(counter_++))) {
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() { std::filesystem::remove_all(path_); }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(file(name)) << text;
+    return file(name);
+  }
+  bool empty_of_outputs() const {
+    for (const auto& e : std::filesystem::directory_iterator(path_)) {
+      const auto n = e.path().filename().string();
+      if (n.rfind("out", 0) == 0) return false;
+    }
+    return true;
+  }
+
+ private:
+  static inline int counter_ = 0;
+  std::filesystem::path path_;
+};
 
 }  // namespace hmcl::test

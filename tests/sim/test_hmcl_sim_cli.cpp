@@ -28,30 +28,7 @@ using Result = hmcl::test::CommandResult;
 
 Result run(const std::string& args) { return hmcl::test::run_tool("hmcl-sim", args); }
 
-class ScratchDir {
- public:
-  ScratchDir() : path_(fs::temp_directory_path() / ("hmcl-cli-" + std::to_string(::getpid()) + "-" +
-                                                    std::to_string(counter_++))) {
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(file(name)) << text;
-    return file(name);
-  }
-  bool empty_of_outputs() const {
-    for (const auto& e : fs::directory_iterator(path_)) {
-      const auto n = e.path().filename().string();
-      if (n.rfind("out", 0) == 0) return false;
-    }
-    return true;
-  }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
+using hmcl::test::ScratchDir;
 
 nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);

@@ -92,6 +92,9 @@ struct RunSummary {
   std::optional<AuthorityLimit> authority_limit() const;
   // The names of the channels in implausible_channel_mask.
   std::vector<const char*> implausible_channels() const;
+  // "overpressure, sensor_implausible on p_ao_gas": the faults the run
+  // latched, with the channels sensor_implausible latched on.
+  std::string fault_list() const;
   // With a sweep, `fault_code` is that of every run: the main run's and the sweep's.
   nlohmann::json to_json() const;
 };
