@@ -303,3 +303,91 @@ TEST(SupervisorVerdicts, PersistentDisagreementAndAScaleOnItsBoundLatch) {
 
 }  // namespace
 }  // namespace hmcl
+
+namespace {
+
+// The gas mass set_cushion_gas aims at: `gauge_mmhg` at the stated liquid.
+double cushion_target_kg(const control::ControlConfig<float>& c, int tank, double gauge_mmhg) {
+  const auto bench = c.bench.cast<double>();
+  return model::cushion_gas_mass(bench, bench.tank(tank), bench.atmospheric_pressure_pa + units::mmhg_to_pa(gauge_mmhg),
+                                 double(c.ekf.prior_liquid_m3[tank]));
+}
+
+// A gas mass error as the pressure it makes at the stated liquid.
+double mass_error_mmhg(const control::ControlConfig<float>& c, int tank, double error_kg) {
+  const auto bench = c.bench.cast<double>();
+  return units::pa_to_mmhg(error_kg * bench.rt() /
+                           (bench.tank(tank).total_volume_m3 - double(c.ekf.prior_liquid_m3[tank])));
+}
+
+}  // namespace
+
+// set_cushion_gas (code 11): 1000 + mmHg the AO cushion, 2000 + mmHg the LA's;
+// the ack says the target now in effect for the cushion named, encoded the
+// same way (0: none, or no cushion named).
+TEST(ControlStep, ACushionTargetIsDecodedRangeCheckedAndAcked) {
+  Bench b;
+  auto& s = b.state;
+  const auto& c = b.config;
+  const auto ao = control::apply_command(s, c, CommandCode::set_cushion_gas, 1090.0f);
+  EXPECT_EQ(ao.result, CommandResult::ok);
+  EXPECT_NEAR(ao.value_in_effect, 1090.0f, 1e-3f);
+  const auto la = control::apply_command(s, c, CommandCode::set_cushion_gas, 2010.5f);
+  EXPECT_EQ(la.result, CommandResult::ok);
+  EXPECT_NEAR(la.value_in_effect, 2010.5f, 1e-3f);
+  EXPECT_NEAR(double(s.cushion_charge.cushions[0].gas_mass_kg), cushion_target_kg(c, model::kAoTank, 90.0), 1e-9);
+  EXPECT_NEAR(double(s.cushion_charge.cushions[1].gas_mass_kg), cushion_target_kg(c, model::kLaTank, 10.5), 1e-9);
+  // No cushion named: refused, 0.
+  for (float value : {999.9f, 3000.0f, -1.0f, std::nanf(""), INFINITY}) {
+    const auto r = control::apply_command(s, c, CommandCode::set_cushion_gas, value);
+    EXPECT_EQ(r.result, CommandResult::rejected_out_of_range) << value;
+    EXPECT_EQ(r.value_in_effect, 0.0f) << value;
+  }
+  // A cushion named, its pressure at P1 (160 mmHg: the inlet could not get
+  // there) or beyond: refused, its old target stays.
+  const auto at_p1 = control::apply_command(s, c, CommandCode::set_cushion_gas, 1160.0f);
+  EXPECT_EQ(at_p1.result, CommandResult::rejected_out_of_range);
+  EXPECT_NEAR(at_p1.value_in_effect, 1090.0f, 1e-3f);
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 2159.9f).result, CommandResult::ok);
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 2000.0f).result, CommandResult::ok)
+      << "0 mmHg: atmospheric at the stated liquid";
+  EXPECT_NEAR(double(s.cushion_charge.cushions[0].gas_mass_kg), cushion_target_kg(c, model::kAoTank, 90.0), 1e-9);
+}
+
+// While running, the inlet raises the AO cushion's gas and the vent lowers
+// the LA's, each to its target at the stated liquid; stopped, nothing moves
+// but the safe state's vents, and the charge waits for the run.
+TEST(ControlStep, ACushionChargeMovesTheGasToItsTargetWhileRunning) {
+  Bench b;
+  auto& s = b.state;
+  const auto& c = b.config;
+  ASSERT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 1085.0f).result, CommandResult::ok);
+  ASSERT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 2012.0f).result, CommandResult::ok);
+  for (int k = 0; k < 50; ++k) expect_safe(b.step());
+  EXPECT_TRUE(s.cushion_charge.cushions[0].active);
+  EXPECT_TRUE(s.cushion_charge.cushions[1].active);
+  ASSERT_EQ(control::apply_command(s, c, CommandCode::start, 0.0f).result, CommandResult::ok);
+  bool inlet_opened = false, vent_opened = false;
+  int periods = 0;
+  for (; periods < 20000 && (s.cushion_charge.cushions[0].active || s.cushion_charge.cushions[1].active); ++periods) {
+    const auto out = b.step();
+    ASSERT_EQ(out.fault_code, 0) << "period " << periods;
+    inlet_opened = inlet_opened || out.dac_codes[model::kAoInletValve] > 0;
+    vent_opened = vent_opened || out.dac_codes[model::kLaVentValve] > 0;
+    EXPECT_EQ(out.dac_codes[model::kAoVentValve], 0) << "the AO cushion only fills";
+    EXPECT_EQ(out.dac_codes[model::kLaInletValve], 0) << "the LA cushion only vents";
+  }
+  EXPECT_TRUE(inlet_opened);
+  EXPECT_TRUE(vent_opened);
+  EXPECT_LT(periods, 20000) << "the charges never ended";
+  // Both done: the true masses within 0.2 mmHg of the targets at the stated liquid.
+  EXPECT_LT(std::abs(mass_error_mmhg(c, model::kAoTank, b.x[model::kAoGasMass] - cushion_target_kg(c, model::kAoTank, 85.0))), 0.2);
+  EXPECT_LT(std::abs(mass_error_mmhg(c, model::kLaTank, b.x[model::kLaGasMass] - cushion_target_kg(c, model::kLaTank, 12.0))), 0.2);
+  // And the cushions closed again (the configuration holds them shut).
+  for (int k = 0; k < 100; ++k) {
+    const auto out = b.step();
+    for (int v : {model::kLaInletValve, model::kAoInletValve, model::kLaVentValve, model::kAoVentValve}) {
+      EXPECT_EQ(out.dac_codes[v], 0) << "valve " << v;
+    }
+  }
+}

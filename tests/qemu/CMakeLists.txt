@@ -106,6 +106,31 @@ add_test(NAME qemu_lockstep_calibration_summary_equals_host_float_core
 set_tests_properties(qemu_lockstep_calibration_summary_equals_host_float_core PROPERTIES
   FIXTURES_REQUIRED "qemu_calibration_run;host_float_calibration_run")
 
+# The cushion charge on the firmware (set_cushion_gas, docs/control.md §10):
+# the hypertensive preset with its AO cushion at 70 mmHg and the command that
+# brings it to the preset's 96.91 at t = 1 s — bit for bit the host float core's.
+set(hmcl_cushion_charge --scenario hypertensive-70 --duration 10 --set initial.ao_gas_mmhg=70
+    --set "events=[{\"t_s\": 1, \"command\": \"set_cushion_gas\", \"value\": 1096.91}]")
+add_test(NAME qemu_lockstep_cushion_charge_run
+  COMMAND ${run_test} --qemu --fresh ${work}/cushion-qemu.log --fresh ${work}/cushion-qemu.json
+          ${hmcl_qemu_firmware}
+          -- ${sim} ${hmcl_cushion_charge} --target qemu --image ${hmcl_qemu_firmware}
+          --log ${work}/cushion-qemu.log --summary ${work}/cushion-qemu.json --quiet)
+set_tests_properties(qemu_lockstep_cushion_charge_run PROPERTIES FIXTURES_SETUP qemu_cushion_run TIMEOUT 600)
+add_test(NAME host_float_cushion_charge_run
+  COMMAND ${run_test} --fresh ${work}/cushion-host-float.json
+          -- ${sim} ${hmcl_cushion_charge} --set core_scalar=float --summary ${work}/cushion-host-float.json --quiet)
+set_tests_properties(host_float_cushion_charge_run PROPERTIES FIXTURES_SETUP host_float_cushion_run)
+add_test(NAME qemu_lockstep_cushion_charge_bit_exact
+  COMMAND ${run_test} ${work}/cushion-qemu.log
+          -- python3 ${check_replay} ${replay} ${work}/cushion-qemu.log --board qemu-mps2-an500 --periods 10000)
+set_tests_properties(qemu_lockstep_cushion_charge_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_cushion_run)
+add_test(NAME qemu_lockstep_cushion_charge_summary_equals_host_float_core
+  COMMAND ${run_test} ${work}/cushion-qemu.json ${work}/cushion-host-float.json
+          -- python3 ${compare} ${work}/cushion-qemu.json ${work}/cushion-host-float.json --a-from-board-id=2)
+set_tests_properties(qemu_lockstep_cushion_charge_summary_equals_host_float_core PROPERTIES
+  FIXTURES_REQUIRED "qemu_cushion_run;host_float_cushion_run")
+
 # Each failure must end with exit status 3 and its message; the script's
 # `timeout` is only a hang guard (it fails with "hung"), never a speed check.
 foreach(failure IN ITEMS qemu_missing image_missing no_hello exits_before_hello dies_mid_run)

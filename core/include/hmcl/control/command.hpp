@@ -17,6 +17,7 @@ enum class CommandCode : std::uint8_t {
   clear_faults = 7,
   ping = 8,
   calibrate = 9,  // the transducer calibration (docs/control.md §9); stop aborts it
+  set_cushion_gas = 11,  // the AO or LA cushion's gas to a pressure at its stated liquid (docs/control.md §10)
 };
 
 enum class CommandResult : std::uint8_t {
@@ -39,6 +40,7 @@ enum class CommandResult : std::uint8_t {
     case CommandCode::clear_faults: return "clear_faults";
     case CommandCode::ping: return "ping";
     case CommandCode::calibrate: return "calibrate";
+    case CommandCode::set_cushion_gas: return "set_cushion_gas";
   }
   return "unknown command";
 }

@@ -13,6 +13,7 @@
 #include "hmcl/calibration/sensor_calibration_procedure.hpp"
 #include "hmcl/control/command.hpp"
 #include "hmcl/control/control_config.hpp"
+#include "hmcl/control/cushion_charge.hpp"
 #include "hmcl/control/fbl_controller.hpp"
 #include "hmcl/control/paper_controller.hpp"
 #include "hmcl/control/reference_generator.hpp"
@@ -89,6 +90,7 @@ struct ControlState {
   calibration::SensorCalibrationProcedure<T> calibration{};
   bool calibration_taken = false;  // its result is in the configuration
   safety::LiquidBalance<T> liquid_balance{};  // the measured heads against the stated fill
+  CushionCharge<T> cushion_charge{};  // set_cushion_gas: acts while running
   std::uint32_t step_index = 0;
   StepReport<T> report{};
 };
@@ -138,12 +140,14 @@ model::GasConductances<T> controller_conductances(ControlState<T>& s, const Cont
                                                   const model::BenchParameters<T>& bench,
                                                   const model::BenchState<T>& x) {
   const model::GasConductances<T> g_max = c.max_conductances();
+  const model::GasConductances<T> cushions =
+      s.cushion_charge.conductances(c, x, s.report.estimated_pressures_pa, c.cushion_conductances, g_max);
   if (c.controller == ControllerKind::paper) {
-    return paper_command(bench, c.paper, g_max, c.control_period_s, x, c.cushion_conductances,
+    return paper_command(bench, c.paper, g_max, c.control_period_s, x, cushions,
                          s.reference.volume_now(), s.reference.volume_next(), s.p1_ref_pa);
   }
   s.report.fbl = fbl_command(bench, c.fbl, g_max, c.control_period_s, x, s.report.estimated_pressures_pa,
-                             c.cushion_conductances,
+                             cushions,
                              s.reference.volume_next(), s.reference.volume_after_next(),
                              s.reference.segment(1) == BeatSegment::ejection, s.p1_ref_pa, s.fbl);
   return s.report.fbl.conductances;
@@ -423,6 +427,15 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
       return {CommandResult::ok, 0.0f};
     case CommandCode::ping:
       return {CommandResult::ok, value};
+    case CommandCode::set_cushion_gas: {
+      // Taken in any state; the charge acts while running (stopped, the safe
+      // state vents the cushions), and a new target replaces the old one.
+      int cushion = -1;
+      if (!s.cushion_charge.request(c, s.p1_ref_pa, value, cushion)) {
+        return reject(cushion < 0 ? 0.0f : s.cushion_charge.value_in_effect(cushion));
+      }
+      return {CommandResult::ok, s.cushion_charge.value_in_effect(cushion)};
+    }
     default:
       return {CommandResult::unknown_command, 0.0f};
   }
