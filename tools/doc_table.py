@@ -5,9 +5,14 @@ import sys
 from pathlib import Path
 
 
-def replace_table(path: Path, begin: str, end: str, text: str, tool: str):
+def publish_table(path, begin: str, end: str, text: str, tool: str):
     """Writes `text` (which starts with `begin` and ends with `end`) over the
-    table between the markers in `path`; exits naming `tool` if they are missing."""
+    table between the markers in `path`, or prints it when `path` is None;
+    exits naming `tool` if the markers are missing."""
+    if path is None:
+        print(text)
+        return
+    path = Path(path)
     doc = path.read_text()
     if begin not in doc or end not in doc:
         sys.exit(f"{tool}: {path} has no '{begin}' … '{end}' markers")

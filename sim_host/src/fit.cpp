@@ -44,10 +44,10 @@ constexpr KnobSpec kKnobs[kKnobCount] = {
 enum Measured { kCo, kMap, kSbp, kDbp, kMeasuredCount };
 constexpr FitQuantity kMeasuredQuantity[kMeasuredCount] = {FitQuantity::co_l_min, FitQuantity::map_mmhg,
                                                            FitQuantity::sbp_mmhg, FitQuantity::dbp_mmhg};
-// One step of the iteration moves a knob at most this far (a Jacobian
-// seeded far from the answer must not throw the bench out of its range).
-constexpr double kMaxStep[kKnobCount] = {40.0, 0.0 /* relative: below */, 40.0, 40.0};
-constexpr double kMaxRelativeResistanceStep = 0.5;
+// One step of the iteration moves a knob at most this far from `now` (a
+// Jacobian seeded far from the answer must not throw the bench out of its
+// range): 40 ml or mmHg, half of R_sys.
+double max_step(int knob, double now) { return knob == kRSys ? 0.5 * now : 40.0; }
 // This many runs in a row no closer to the targets than the best: stalled.
 constexpr int kStalledRuns = 3;
 // 1 mmHg·s/ml in dyn·s/cm⁵.
@@ -378,7 +378,7 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
     for (int j = 0; j < n; ++j) {
       const int k = knobs[j];
       step[j] *= kKnobs[k].scale;
-      const double limit = k == kRSys ? kMaxRelativeResistanceStep * x[k] : kMaxStep[k];
+      const double limit = max_step(k, x[k]);
       if (std::abs(step[j]) > limit) shrink = std::min(shrink, limit / std::abs(step[j]));
     }
     step *= shrink;
