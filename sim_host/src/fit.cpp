@@ -217,7 +217,7 @@ std::string describe_trial(const FitTrial& t) {
 }
 
 FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const std::string& output_name,
-                        const std::function<void(const std::string&)>& progress) {
+                        const std::string& start_label, const std::function<void(const std::string&)>& progress) {
   const auto clock_start = std::chrono::steady_clock::now();
   FitOutcome outcome;
   auto finish = [&](std::string failure) {
@@ -420,8 +420,8 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
       scenario_json::read_json_file(scenario_directory() + "/defaults.json", "defaults file");
   const RunSummary& r = outcome.final_trial.summary;
   doc["name"] = output_name;
-  doc["description"] = "Fitted by hmcl-sim --fit " + targets_text(targets) + " from scenario '" + start.name +
-                       "' in " + std::to_string(outcome.runs) + " runs: HR " + format_number(hr) + " bpm, CO " +
+  doc["description"] = "Fitted by hmcl-sim --fit " + targets_text(targets) + " from " + start_label +
+                       " in " + std::to_string(outcome.runs) + " runs: HR " + format_number(hr) + " bpm, CO " +
                        number(r.co_l_min, 2) + " L/min, MAP " + number(r.p_ao_mean_mmhg, 1) + ", " +
                        number(r.p_ao_max_mmhg, 1) + "/" + number(r.p_ao_min_mmhg, 1) + " mmHg, systolic " +
                        number(100.0 * doc["reference"]["ejection_s_per_sqrt_s"].get<double>() * std::sqrt(hr / 60.0), 1) +

@@ -480,7 +480,10 @@ int run_fit(const Options& o, const hmcl::sim::Scenario& scenario) {
   if (name.empty()) name = "fitted";
   hmcl::sim::FitOutcome outcome;
   try {
-    outcome = hmcl::sim::fit_scenario(scenario, *o.fit, name, [&](const std::string& line) {
+    // What the fit started from, as the command gave it.
+    std::string start = o.request.file ? "'" + *o.request.file + "'" : "scenario '" + scenario.name + "'";
+    for (const auto& assignment : o.request.overrides) start += " --set " + assignment;
+    outcome = hmcl::sim::fit_scenario(scenario, *o.fit, name, start, [&](const std::string& line) {
       if (!o.quiet) std::printf("%s\n", line.c_str());
     });
   } catch (const hmcl::sim::ConfigError& e) {

@@ -60,9 +60,10 @@ inline constexpr double kFitPressureToleranceMmhg = 0.5;
 inline constexpr double kFitFlowToleranceRelative = 0.005;
 
 // Runs the fit from `start` (closed loop). `progress` gets one line per
-// trial run. `output_name` becomes the written scenario's name.
+// trial run. `output_name` becomes the written scenario's name; the
+// description says it was fitted from `start_label` ("scenario 'pv'").
 FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const std::string& output_name,
-                        const std::function<void(const std::string&)>& progress);
+                        const std::string& start_label, const std::function<void(const std::string&)>& progress);
 
 // The text of the trial line `progress` gets ("fit run 2: …").
 std::string describe_trial(const FitTrial& trial);
