@@ -18,6 +18,7 @@ enum class CommandCode : std::uint8_t {
   ping = 8,
   calibrate = 9,  // the transducer calibration (docs/control.md §9); stop aborts it
   save_config = 10,  // the configuration in effect to the flash slot the next boot reads (the board's, not the core's)
+  set_cushion_gas = 11,  // the AO or LA cushion's gas to a pressure at its stated liquid (docs/control.md §10)
 };
 
 enum class CommandResult : std::uint8_t {
@@ -43,6 +44,7 @@ enum class CommandResult : std::uint8_t {
     case CommandCode::ping: return "ping";
     case CommandCode::calibrate: return "calibrate";
     case CommandCode::save_config: return "save_config";
+    case CommandCode::set_cushion_gas: return "set_cushion_gas";
   }
   return "unknown command";
 }
