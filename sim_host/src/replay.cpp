@@ -552,17 +552,19 @@ ReplayReport replay_log(const std::string& path, const ReplayOptions& options) {
   if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size))) {
     throw ReplayError(ReplayError::Kind::unreplayable, "cannot read log '" + path + "'");
   }
+  return replay_bytes(bytes, path, options);
+}
 
-  Replayer replayer(path, options);
+ReplayReport replay_bytes(std::span<const std::uint8_t> log, const std::string& name, const ReplayOptions& options) {
+  Replayer replayer(name, options);
   const auto started = std::chrono::steady_clock::now();
-  const std::span<const std::uint8_t> log{bytes};
   if (options.pipelined && std::thread::hardware_concurrency() >= 2) {
     replay_pipelined(log, replayer);
   } else {
     replay_on_one_thread(log, replayer);
   }
   const double wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return replayer.finish(bytes.size(), wall_time_s);
+  return replayer.finish(log.size(), wall_time_s);
 }
 
 }  // namespace hmcl::sim

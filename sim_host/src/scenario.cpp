@@ -332,26 +332,11 @@ Scenario scenario_from_document(const json& document) {
   return s;
 }
 
-Scenario load_scenario(const ScenarioRequest& request) {
-  const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
-  json doc = json::object();
-  if (request.file && request.name) {
-    throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
-  }
-  if (request.file) {
-    doc = read_json_file(*request.file, "scenario file");
-  } else {
-    const std::string name = request.name.value_or("pv");
-    // defaults.json is the schema every scenario is read against, not a scenario.
-    if (name.empty() || name == "defaults" || name.find_first_of("/\\.") != std::string::npos) {
-      throw ConfigError("--scenario", "unknown scenario '" + name + "'");
-    }
-    const std::string path = path_in_scenario_dir(name + ".json");
-    if (std::ifstream probe(path); !probe) {
-      throw ConfigError("--scenario", "unknown scenario '" + name + "' (no file " + path + ")");
-    }
-    doc = read_json_file(path, "scenario file");
-  }
+namespace {
+
+// What load_scenario does once it has the scenario's document: the schema,
+// the --set overrides, --duration and --seed, then scenario_from_document.
+Scenario scenario_from_request(json doc, const json& defaults, const ScenarioRequest& request) {
   if (!doc.is_object()) {
     throw ConfigError(request.file.value_or("--scenario"),
                       "scenario file '" + request.file.value_or(request.name.value_or("")) +
@@ -372,6 +357,38 @@ Scenario load_scenario(const ScenarioRequest& request) {
     if (e.key() != "duration_s" || !request.duration_s) throw;
     throw ConfigError("--duration", std::string("--duration: ") + e.what());
   }
+}
+
+}  // namespace
+
+Scenario load_scenario(const ScenarioRequest& request) {
+  const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
+  json doc = json::object();
+  if (request.file && request.name) {
+    throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
+  }
+  if (request.file) {
+    doc = read_json_file(*request.file, "scenario file");
+  } else {
+    const std::string name = request.name.value_or("pv");
+    // defaults.json is the schema every scenario is read against, not a scenario.
+    if (name.empty() || name == "defaults" || name.find_first_of("/\\.") != std::string::npos) {
+      throw ConfigError("--scenario", "unknown scenario '" + name + "'");
+    }
+    const std::string path = path_in_scenario_dir(name + ".json");
+    if (std::ifstream probe(path); !probe) {
+      throw ConfigError("--scenario", "unknown scenario '" + name + "' (no file " + path + ")");
+    }
+    doc = read_json_file(path, "scenario file");
+  }
+  return scenario_from_request(std::move(doc), defaults, request);
+}
+
+Scenario load_scenario_text(const std::string& text, const ScenarioRequest& request) {
+  const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
+  if (request.name) throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
+  return scenario_from_request(parse_json_file_text(text, request.file.value_or(""), "scenario file"), defaults,
+                               request);
 }
 
 }  // namespace hmcl::sim

@@ -138,6 +138,10 @@ json read_json_file(const std::string& path, const std::string& what) {
   } catch (const std::exception& e) {
     throw ConfigError(path, "cannot read " + what + " '" + path + "': " + e.what());
   }
+  return parse_json_file_text(text, path, what);
+}
+
+json parse_json_file_text(const std::string& text, const std::string& path, const std::string& what) {
   try {
     return parse_strict(text, "");
   } catch (const json::parse_error& e) {

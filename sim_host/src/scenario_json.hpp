@@ -17,6 +17,8 @@ using nlohmann::json;
 json parse_strict(const std::string& text, const std::string& prefix);
 // A whole file (`what` names it in messages), parsed strictly.
 json read_json_file(const std::string& path, const std::string& what);
+// The same for a file's contents already read; `path` names it in messages.
+json parse_json_file_text(const std::string& text, const std::string& path, const std::string& what);
 // What a json::exception says, without its "[json.exception.type_error.316] ".
 std::string json_error_detail(const json::exception& e);
 // "a number", "an array", … for messages.

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -72,5 +73,8 @@ class ReplayError : public std::runtime_error {
 };
 
 ReplayReport replay_log(const std::string& path, const ReplayOptions& options);
+// The same for a log already in memory; `name` stands for its path in the
+// report and the messages.
+ReplayReport replay_bytes(std::span<const std::uint8_t> log, const std::string& name, const ReplayOptions& options);
 
 }  // namespace hmcl::sim

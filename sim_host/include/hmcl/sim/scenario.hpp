@@ -170,6 +170,9 @@ std::string format_number(double v);
 std::string scenario_directory();
 
 Scenario load_scenario(const ScenarioRequest& request);
+// load_scenario for a scenario file already in memory: `text` is what the
+// file `request.file` holds (it is not read; it names the file in messages).
+Scenario load_scenario_text(const std::string& text, const ScenarioRequest& request);
 
 // Builds a Scenario from an already merged document (validates it).
 Scenario scenario_from_document(const nlohmann::json& document);
