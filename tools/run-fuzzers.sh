@@ -45,6 +45,16 @@ targets=(scenario:100000:4096 replay:100000:5000 frames:100000:4096 config_blob:
 # ASAN_OPTIONS come after, so they win.
 export ASAN_OPTIONS="quarantine_size_mb=16${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 
+# libFuzzer's comparison hooks see pointer values too: with the address
+# space laid out at random, two runs of the same -seed part ways after a few
+# thousand inputs. Without the randomisation a run repeats input for input.
+same_layout=()
+if setarch "$(uname -m)" -R true 2>/dev/null; then
+  same_layout=(setarch "$(uname -m)" -R)
+else
+  echo "run-fuzzers: note: setarch -R is refused here: a run will not repeat input for input"
+fi
+
 # Runs one target; its output goes to $build/NAME.out, its verdict (one
 # line) to $build/NAME.result.
 run_target() {
@@ -52,13 +62,13 @@ run_target() {
   rm -rf "$work" "$build/$name".result "$build/$name"-{crash,leak,timeout,oom,slow-unit}-* && mkdir -p "$work"
   begun=$(date +%s)
   # New inputs go to the work folder (first), never into the committed corpus.
-  if ! (cd "$build" && "./fuzz_$name" -runs="$runs" -seed=1 -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
+  if ! (cd "$build" && "${same_layout[@]}" "./fuzz_$name" -runs="$runs" -seed=1 -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
           -artifact_prefix="$name-" -print_final_stats=1 "work/$name" "../../tests/fuzz/corpus/$name") \
           >"$build/$name.out" 2>&1; then
     local input
     input=$(grep -o "Test unit written to [^ ]*" "$build/$name.out" | tail -n 1 | sed -e 's|.* to ||' -e 's|^\./||' || true)
-    echo "FAIL: fuzz_$name failed; the input is ${input:+$build/$input}${input:-(none written: see $build/$name.out)}" \
-      >"$build/$name.result"
+    input=${input:+$build/$input}
+    echo "FAIL: fuzz_$name failed; the input is ${input:-(none written: see $build/$name.out)}" >"$build/$name.result"
     return 1
   fi
   local done_runs

@@ -25,10 +25,6 @@ std::vector<LoggedFrame> read_link_log(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw RunError("cannot read the link log '" + path + "'");
   const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  return split_link_log(bytes);
-}
-
-std::vector<LoggedFrame> split_link_log(std::span<const std::uint8_t> bytes) {
   std::vector<LoggedFrame> frames;
   std::size_t start = 0;
   for (std::size_t i = 0; i < bytes.size(); ++i) {

@@ -52,7 +52,5 @@ struct LoggedFrame {
 // Splits a log into its frames (at each 0x00). Throws RunError if the file
 // cannot be read; frames that do not decode are returned with their error.
 std::vector<LoggedFrame> read_link_log(const std::string& path);
-// The same for a log already in memory.
-std::vector<LoggedFrame> split_link_log(std::span<const std::uint8_t> bytes);
 
 }  // namespace hmcl::sim
