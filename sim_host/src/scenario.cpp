@@ -336,12 +336,15 @@ namespace {
 
 // What load_scenario does once it has the scenario's document: the schema,
 // the --set overrides, --duration and --seed, then scenario_from_document.
-Scenario scenario_from_request(json doc, const json& defaults, const ScenarioRequest& request) {
+// (The defaults file is read once the scenario is a JSON object: most fuzz
+// inputs are not, and need not wait for it.)
+Scenario scenario_from_request(json doc, const ScenarioRequest& request) {
   if (!doc.is_object()) {
     throw ConfigError(request.file.value_or("--scenario"),
                       "scenario file '" + request.file.value_or(request.name.value_or("")) +
                           "' must hold a JSON object");
   }
+  const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
   check_against_schema(doc, defaults, "");
   std::set<std::string> keys_given;
   for (const auto& assignment : request.overrides) {
@@ -362,7 +365,6 @@ Scenario scenario_from_request(json doc, const json& defaults, const ScenarioReq
 }  // namespace
 
 Scenario load_scenario(const ScenarioRequest& request) {
-  const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
   json doc = json::object();
   if (request.file && request.name) {
     throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
@@ -381,14 +383,12 @@ Scenario load_scenario(const ScenarioRequest& request) {
     }
     doc = read_json_file(path, "scenario file");
   }
-  return scenario_from_request(std::move(doc), defaults, request);
+  return scenario_from_request(std::move(doc), request);
 }
 
 Scenario load_scenario_text(const std::string& text, const ScenarioRequest& request) {
-  const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
   if (request.name) throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
-  return scenario_from_request(parse_json_file_text(text, request.file.value_or(""), "scenario file"), defaults,
-                               request);
+  return scenario_from_request(parse_json_file_text(text, request.file.value_or(""), "scenario file"), request);
 }
 
 }  // namespace hmcl::sim
