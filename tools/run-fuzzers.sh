@@ -71,9 +71,12 @@ run_target() {
     echo "FAIL: fuzz_$name failed; the input is ${input:-(none written: see $build/$name.out)}" >"$build/$name.result"
     return 1
   fi
-  local done_runs
+  local done_runs cpu
   done_runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$build/$name.out" | grep -o '[0-9]*$' || echo 0)
-  echo "$done_runs $(( $(date +%s) - begun ))" >"$build/$name.result"
+  # The target's CPU time (this subshell's children: user + system), which a busy machine does not stretch.
+  times >"$build/$name.times"  # (not in a $( ): a subshell's own times start at 0)
+  cpu=$(tail -n 1 "$build/$name.times" | awk '{ split($1, u, /[ms]/); split($2, s, /[ms]/); printf "%.1f", u[1] * 60 + u[2] + s[1] * 60 + s[2] }')
+  echo "$done_runs $(( $(date +%s) - begun )) $cpu" >"$build/$name.result"
   if [ "$merge" = 1 ]; then
     # Edges only (-use_counters=0): an input that only hits a known edge more often is not kept.
     if ! (cd "$build" && "./fuzz_$name" -merge=1 -use_counters=0 -max_len="$max_len" \
@@ -101,14 +104,14 @@ total=0 failed=0
 for entry in "${targets[@]}"; do
   name=${entry%%:*}
   [ -s "$build/$name.result" ] || echo "FAIL: fuzz_$name stopped without a verdict" >"$build/$name.result"
-  read -r done_runs seconds _ <"$build/$name.result"
+  read -r done_runs seconds cpu _ <"$build/$name.result"
   if [ "$done_runs" = FAIL: ]; then
     tail -n 40 "$build/$name.out"
     echo "run-fuzzers: $(cat "$build/$name.result") (reproduce: $build/fuzz_$name FILE)"
     failed=1
   else
     total=$(( total + done_runs ))
-    echo "run-fuzzers: fuzz_$name: $done_runs inputs in $seconds s, no crash"
+    echo "run-fuzzers: fuzz_$name: $done_runs inputs in $seconds s ($cpu s of CPU), no crash"
   fi
 done
 [ "$failed" = 0 ] || exit 1
