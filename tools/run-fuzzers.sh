@@ -38,7 +38,7 @@ cmake --build "$build" -j2
 # take the input in memory. max_len bounds an input's work: the replay's
 # 5000 bytes hold at most 200 SensorSamples (25 bytes each on the wire), so
 # at most 200 control steps.
-targets=(scenario:100000:4096 replay:100000:5000 frames:100000:4096 config_blob:100000:4096)
+targets=(replay:100000:5000 scenario:100000:4096 frames:100000:4096 config_blob:100000:4096)
 # A small quarantine: the freed memory ASan keeps poisoned (256 MB by
 # default) is recycled through fresh pages at every input, a third of the
 # run's time; 16 MB still holds everything one input frees. A caller's
