@@ -41,7 +41,7 @@ cmake --build "$build" -j2
 targets=(replay:100000:5000 scenario:100000:4096 frames:100000:4096 config_blob:100000:4096)
 # A small quarantine: the freed memory ASan keeps poisoned (256 MB by
 # default) is recycled through fresh pages at every input, a third of the
-# run's time; 16 MB still holds everything one input frees. A caller's
+# replay's CPU time; 16 MB still holds everything one input frees. A caller's
 # ASAN_OPTIONS come after, so they win.
 export ASAN_OPTIONS="quarantine_size_mb=16${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 
