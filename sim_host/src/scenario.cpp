@@ -334,8 +334,39 @@ Scenario scenario_from_document(const json& document) {
   return s;
 }
 
-Scenario load_scenario(const ScenarioRequest& request) {
+namespace {
+
+// What load_scenario does once it has the scenario's document: the schema,
+// the --set overrides, --duration and --seed, then scenario_from_document.
+// (The defaults file is read once the scenario is a JSON object: most fuzz
+// inputs are not, and need not wait for it.)
+Scenario scenario_from_request(json doc, const ScenarioRequest& request) {
+  if (!doc.is_object()) {
+    throw ConfigError(request.file.value_or("--scenario"),
+                      "scenario file '" + request.file.value_or(request.name.value_or("")) +
+                          "' must hold a JSON object");
+  }
   const json defaults = read_json_file(path_in_scenario_dir("defaults.json"), "defaults file");
+  check_against_schema(doc, defaults, "");
+  std::set<std::string> keys_given;
+  for (const auto& assignment : request.overrides) {
+    const std::string key = assignment.substr(0, assignment.find('='));
+    if (!keys_given.insert(key).second) throw ConfigError(key, "--set gives key '" + key + "' twice");
+    apply_override(doc, defaults, assignment);
+  }
+  if (request.duration_s) doc["duration_s"] = *request.duration_s;
+  if (request.seed) doc["seed"] = *request.seed;
+  try {
+    return scenario_from_document(doc);
+  } catch (const ConfigError& e) {
+    if (e.key() != "duration_s" || !request.duration_s) throw;
+    throw ConfigError("--duration", std::string("--duration: ") + e.what());
+  }
+}
+
+}  // namespace
+
+Scenario load_scenario(const ScenarioRequest& request) {
   json doc = json::object();
   if (request.file && request.name) {
     throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
@@ -354,26 +385,12 @@ Scenario load_scenario(const ScenarioRequest& request) {
     }
     doc = read_json_file(path, "scenario file");
   }
-  if (!doc.is_object()) {
-    throw ConfigError(request.file.value_or("--scenario"),
-                      "scenario file '" + request.file.value_or(request.name.value_or("")) +
-                          "' must hold a JSON object");
-  }
-  check_against_schema(doc, defaults, "");
-  std::set<std::string> keys_given;
-  for (const auto& assignment : request.overrides) {
-    const std::string key = assignment.substr(0, assignment.find('='));
-    if (!keys_given.insert(key).second) throw ConfigError(key, "--set gives key '" + key + "' twice");
-    apply_override(doc, defaults, assignment);
-  }
-  if (request.duration_s) doc["duration_s"] = *request.duration_s;
-  if (request.seed) doc["seed"] = *request.seed;
-  try {
-    return scenario_from_document(doc);
-  } catch (const ConfigError& e) {
-    if (e.key() != "duration_s" || !request.duration_s) throw;
-    throw ConfigError("--duration", std::string("--duration: ") + e.what());
-  }
+  return scenario_from_request(std::move(doc), request);
+}
+
+Scenario load_scenario_text(const std::string& text, const ScenarioRequest& request) {
+  if (request.name) throw ConfigError("--scenario", "give a scenario file or --scenario NAME, not both");
+  return scenario_from_request(parse_json_file_text(text, request.file.value_or(""), "scenario file"), request);
 }
 
 }  // namespace hmcl::sim
