@@ -26,7 +26,8 @@ constexpr CommandSpec kEventCommands[] = {
     {"set_p1_ref_mmhg", control::CommandCode::set_p1_ref_mmhg, true, 0.0, 1000.0},
     {"clear_faults", control::CommandCode::clear_faults, false, 0, 0},
     // 1000 + mmHg: the AO cushion, 2000 + mmHg: the LA's (control/cushion_charge.hpp)
-    {"set_cushion_gas", control::CommandCode::set_cushion_gas, true, 1000.0, 2999.0},
+    {"set_ao_cushion_mmhg", control::CommandCode::set_ao_cushion_mmhg, true, 0.0, 1000.0},
+    {"set_la_cushion_mmhg", control::CommandCode::set_la_cushion_mmhg, true, 0.0, 1000.0},
 };
 constexpr const char* kEventResistances[] = {"r_ao_dyn_s_cm5", "r_sys_dyn_s_cm5", "r_mitral_dyn_s_cm5"};
 
@@ -176,7 +177,7 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
       if (!spec) {
         throw ConfigError(at + ".command", "key '" + at + ".command' = '" + name +
                                                "' is not one of: start, stop, set_heart_rate_bpm, set_v_ref_max_ml, "
-                                               "set_v_ref_min_ml, set_p1_ref_mmhg, clear_faults, set_cushion_gas");
+                                               "set_v_ref_min_ml, set_p1_ref_mmhg, clear_faults, set_ao_cushion_mmhg, set_la_cushion_mmhg");
       }
       ev.kind = ScenarioEvent::Kind::command;
       ev.command_code = spec->code;

@@ -306,7 +306,7 @@ TEST(SupervisorVerdicts, PersistentDisagreementAndAScaleOnItsBoundLatch) {
 
 namespace {
 
-// The gas mass set_cushion_gas aims at: `gauge_mmhg` at the stated liquid.
+// The gas mass a cushion command aims at: `gauge_mmhg` at the stated liquid.
 double cushion_target_kg(const control::ControlConfig<float>& c, int tank, double gauge_mmhg) {
   const auto bench = c.bench.cast<double>();
   return model::cushion_gas_mass(bench, bench.tank(tank), bench.atmospheric_pressure_pa + units::mmhg_to_pa(gauge_mmhg),
@@ -322,34 +322,32 @@ double mass_error_mmhg(const control::ControlConfig<float>& c, int tank, double 
 
 }  // namespace
 
-// set_cushion_gas (code 11): 1000 + mmHg the AO cushion, 2000 + mmHg the LA's;
-// the ack says the target now in effect for the cushion named, encoded the
-// same way (0: none, or no cushion named).
-TEST(ControlStep, ACushionTargetIsDecodedRangeCheckedAndAcked) {
+// set_ao_cushion_mmhg (code 11) and set_la_cushion_mmhg (12): the target in
+// mmHg gauge at the stated liquid; the ack says the cushion's target now in
+// effect (NaN: none).
+TEST(ControlStep, ACushionTargetIsRangeCheckedAndAcked) {
   Bench b;
   auto& s = b.state;
   const auto& c = b.config;
-  const auto ao = control::apply_command(s, c, CommandCode::set_cushion_gas, 1090.0f);
+  EXPECT_TRUE(std::isnan(control::apply_command(s, c, CommandCode::set_ao_cushion_mmhg, -1.0f).value_in_effect))
+      << "refused with no target yet: none in effect";
+  const auto ao = control::apply_command(s, c, CommandCode::set_ao_cushion_mmhg, 90.0f);
   EXPECT_EQ(ao.result, CommandResult::ok);
-  EXPECT_NEAR(ao.value_in_effect, 1090.0f, 1e-3f);
-  const auto la = control::apply_command(s, c, CommandCode::set_cushion_gas, 2010.5f);
+  EXPECT_NEAR(ao.value_in_effect, 90.0f, 1e-4f);
+  const auto la = control::apply_command(s, c, CommandCode::set_la_cushion_mmhg, 10.5f);
   EXPECT_EQ(la.result, CommandResult::ok);
-  EXPECT_NEAR(la.value_in_effect, 2010.5f, 1e-3f);
+  EXPECT_NEAR(la.value_in_effect, 10.5f, 1e-4f);
   EXPECT_NEAR(double(s.cushion_charge.cushions[0].gas_mass_kg), cushion_target_kg(c, model::kAoTank, 90.0), 1e-9);
   EXPECT_NEAR(double(s.cushion_charge.cushions[1].gas_mass_kg), cushion_target_kg(c, model::kLaTank, 10.5), 1e-9);
-  // No cushion named: refused, 0.
-  for (float value : {999.9f, 3000.0f, -1.0f, std::nanf(""), INFINITY}) {
-    const auto r = control::apply_command(s, c, CommandCode::set_cushion_gas, value);
+  // Not finite, below 0, at P1 (160 mmHg: the inlet could not get there):
+  // refused, the old target stays and is what the ack says.
+  for (float value : {-0.01f, 160.0f, std::nanf(""), INFINITY}) {
+    const auto r = control::apply_command(s, c, CommandCode::set_ao_cushion_mmhg, value);
     EXPECT_EQ(r.result, CommandResult::rejected_out_of_range) << value;
-    EXPECT_EQ(r.value_in_effect, 0.0f) << value;
+    EXPECT_NEAR(r.value_in_effect, 90.0f, 1e-4f) << value;
   }
-  // A cushion named, its pressure at P1 (160 mmHg: the inlet could not get
-  // there) or beyond: refused, its old target stays.
-  const auto at_p1 = control::apply_command(s, c, CommandCode::set_cushion_gas, 1160.0f);
-  EXPECT_EQ(at_p1.result, CommandResult::rejected_out_of_range);
-  EXPECT_NEAR(at_p1.value_in_effect, 1090.0f, 1e-3f);
-  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 2159.9f).result, CommandResult::ok);
-  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 2000.0f).result, CommandResult::ok)
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_la_cushion_mmhg, 159.9f).result, CommandResult::ok);
+  EXPECT_EQ(control::apply_command(s, c, CommandCode::set_la_cushion_mmhg, 0.0f).result, CommandResult::ok)
       << "0 mmHg: atmospheric at the stated liquid";
   EXPECT_NEAR(double(s.cushion_charge.cushions[0].gas_mass_kg), cushion_target_kg(c, model::kAoTank, 90.0), 1e-9);
 }
@@ -361,8 +359,8 @@ TEST(ControlStep, ACushionChargeMovesTheGasToItsTargetWhileRunning) {
   Bench b;
   auto& s = b.state;
   const auto& c = b.config;
-  ASSERT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 1085.0f).result, CommandResult::ok);
-  ASSERT_EQ(control::apply_command(s, c, CommandCode::set_cushion_gas, 2012.0f).result, CommandResult::ok);
+  ASSERT_EQ(control::apply_command(s, c, CommandCode::set_ao_cushion_mmhg, 85.0f).result, CommandResult::ok);
+  ASSERT_EQ(control::apply_command(s, c, CommandCode::set_la_cushion_mmhg, 12.0f).result, CommandResult::ok);
   for (int k = 0; k < 50; ++k) expect_safe(b.step());
   EXPECT_TRUE(s.cushion_charge.cushions[0].active);
   EXPECT_TRUE(s.cushion_charge.cushions[1].active);

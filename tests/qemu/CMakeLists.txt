@@ -135,11 +135,11 @@ add_test(NAME qemu_lockstep_both_links_write_the_same_log
           -- ${CMAKE_COMMAND} -E compare_files ${work}/pv-qemu-uart.log ${work}/pv-qemu-semihosting-3s.log)
 set_tests_properties(qemu_lockstep_both_links_write_the_same_log PROPERTIES
   FIXTURES_REQUIRED "qemu_uart_pv_run;qemu_semihosting_3s_run")
-# The cushion charge on the firmware (set_cushion_gas, docs/control.md §10):
+# The cushion charge on the firmware (set_ao_cushion_mmhg, docs/control.md §10):
 # the hypertensive preset with its AO cushion at 70 mmHg and the command that
 # brings it to the preset's 96.91 at t = 1 s — bit for bit the host float core's.
 set(hmcl_cushion_charge --scenario hypertensive-70 --duration 10 --set initial.ao_gas_mmhg=70
-    --set "events=[{\"t_s\": 1, \"command\": \"set_cushion_gas\", \"value\": 1096.91}]")
+    --set "events=[{\"t_s\": 1, \"command\": \"set_ao_cushion_mmhg\", \"value\": 96.91}]")
 add_test(NAME qemu_lockstep_cushion_charge_run
   COMMAND ${run_test} --qemu --fresh ${work}/cushion-qemu.log --fresh ${work}/cushion-qemu.json
           ${hmcl_qemu_firmware}

@@ -186,13 +186,13 @@ TEST(FitPresets, MeetTheirTargets) {
 
 // The cushion part of a preset applied by the controller itself: the
 // hypertensive bench with its AO cushion at pv's 70 mmHg misses 150/95 by
-// ≈ 6 mmHg; set_cushion_gas to the preset's 96.91 mmHg at t = 1 s brings it
+// ≈ 6 mmHg; set_ao_cushion_mmhg to the preset's 96.91 mmHg at t = 1 s brings it
 // back within 0.5 mmHg.
 TEST(FitPresets, TheControllerChargesTheCushionItself) {
   const ScratchDir dir;
   const std::string start = "--scenario hypertensive-70 --quiet --set initial.ao_gas_mmhg=70 ";
   const auto without = run(start + "--summary " + dir.file("out-without.json"));
-  const auto with = run(start + "--set 'events=[{\"t_s\": 1, \"command\": \"set_cushion_gas\", \"value\": 1096.91}]' "
+  const auto with = run(start + "--set 'events=[{\"t_s\": 1, \"command\": \"set_ao_cushion_mmhg\", \"value\": 96.91}]' "
                         "--summary " + dir.file("out-with.json"));
   ASSERT_EQ(without.exit_code, 0) << without.output;
   ASSERT_EQ(with.exit_code, 0) << with.output;

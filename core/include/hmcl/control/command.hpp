@@ -18,7 +18,8 @@ enum class CommandCode : std::uint8_t {
   ping = 8,
   calibrate = 9,  // the transducer calibration (docs/control.md §9); stop aborts it
   save_config = 10,  // the configuration in effect to the flash slot the next boot reads (the board's, not the core's)
-  set_cushion_gas = 11,  // the AO or LA cushion's gas to a pressure at its stated liquid (docs/control.md §10)
+  set_ao_cushion_mmhg = 11,  // the AO cushion's gas to this pressure at its stated liquid (docs/control.md §10)
+  set_la_cushion_mmhg = 12,  // the LA cushion's, the same
 };
 
 enum class CommandResult : std::uint8_t {
@@ -44,7 +45,8 @@ enum class CommandResult : std::uint8_t {
     case CommandCode::ping: return "ping";
     case CommandCode::calibrate: return "calibrate";
     case CommandCode::save_config: return "save_config";
-    case CommandCode::set_cushion_gas: return "set_cushion_gas";
+    case CommandCode::set_ao_cushion_mmhg: return "set_ao_cushion_mmhg";
+    case CommandCode::set_la_cushion_mmhg: return "set_la_cushion_mmhg";
   }
   return "unknown command";
 }

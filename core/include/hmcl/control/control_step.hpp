@@ -92,7 +92,7 @@ struct ControlState {
   bool calibration_taken = false;  // its result is in the configuration
   safety::LiquidBalance<T> liquid_balance{};  // the measured heads against the stated fill
   safety::GasBalance<T> gas_balance{};        // the measured gas masses against what the valves passed
-  CushionCharge<T> cushion_charge{};  // set_cushion_gas: acts while running
+  CushionCharge<T> cushion_charge{};  // set_ao/la_cushion_mmhg: acts while running
   std::uint32_t step_index = 0;
   StepReport<T> report{};
 };
@@ -441,13 +441,12 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
       return {CommandResult::ok, 0.0f};
     case CommandCode::ping:
       return {CommandResult::ok, value};
-    case CommandCode::set_cushion_gas: {
+    case CommandCode::set_ao_cushion_mmhg:
+    case CommandCode::set_la_cushion_mmhg: {
       // Taken in any state; the charge acts while running (stopped, the safe
       // state vents the cushions), and a new target replaces the old one.
-      int cushion = -1;
-      if (!s.cushion_charge.request(c, s.p1_ref_pa, value, cushion)) {
-        return reject(cushion < 0 ? 0.0f : s.cushion_charge.value_in_effect(cushion));
-      }
+      const int cushion = code == CommandCode::set_ao_cushion_mmhg ? 0 : 1;
+      if (!s.cushion_charge.request(c, s.p1_ref_pa, cushion, value)) return reject(s.cushion_charge.value_in_effect(cushion));
       return {CommandResult::ok, s.cushion_charge.value_in_effect(cushion)};
     }
     default:

@@ -1,4 +1,5 @@
-// The cushion charge (command set_cushion_gas, docs/control.md §10): the AO
+// The cushion charge (commands set_ao_cushion_mmhg, set_la_cushion_mmhg,
+// docs/control.md §10): the AO
 // or LA cushion's gas brought to the mass that gives a target pressure at the
 // liquid volume the configuration states for that tank (ekf.prior_liquid_m3:
 // a scenario's initial.*_liquid_ml) — how the bench sets its compliance. While
@@ -8,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include "hmcl/bench_layout.hpp"
 #include "hmcl/control/control_config.hpp"
@@ -17,10 +19,6 @@
 
 namespace hmcl::control {
 
-// The command's value: kCushionCodeStep × cushion + the target in mmHg gauge,
-// cushion 1 the AO, 2 the LA (1090: the AO cushion to 90 mmHg). One f32
-// carries both: below 3000 its step is 2.4e-4 mmHg.
-inline constexpr float kCushionCodeStep = 1000.0f;
 inline constexpr float kCushionChargeTimeConstantS = 0.5f;
 inline constexpr float kCushionChargeToleranceMmhg = 0.1f;
 
@@ -31,7 +29,7 @@ struct CushionCharge {
     T gauge_pa{};  // as commanded, at the stated liquid volume
     T gas_mass_kg{};
   };
-  // AO (index 0) and LA (index 1), in the command's numbering minus one.
+  // AO (index 0) and LA (index 1).
   std::array<Target, 2> cushions{};
 
   static constexpr int tank_of(int cushion) { return cushion == 0 ? model::kAoTank : model::kLaTank; }
@@ -39,21 +37,17 @@ struct CushionCharge {
   static constexpr int vent_of(int cushion) { return cushion == 0 ? layout::kAoVentValve : layout::kLaVentValve; }
 
   // The value a CommandAck reports for `cushion` (0 or 1): the target in
-  // effect, encoded as the command's value, or 0 when it has none.
+  // effect in mmHg gauge, NaN while it has none (charged, or never set).
   float value_in_effect(int cushion) const {
     const Target& t = cushions[cushion];
-    return t.active ? kCushionCodeStep * float(cushion + 1) + float(units::pa_to_mmhg(t.gauge_pa)) : 0.0f;
+    return t.active ? float(units::pa_to_mmhg(t.gauge_pa)) : std::numeric_limits<float>::quiet_NaN();
   }
 
-  // Decodes and range-checks `value`; false (nothing changes) when it names
-  // no cushion or a pressure outside [0, P1 target) and the overpressure
-  // limit. `cushion` is set whenever the value names one.
-  bool request(const ControlConfig<T>& c, T p1_ref_pa, float value, int& cushion) {
-    cushion = -1;
-    if (!(value == value && value - value == 0.0f)) return false;  // NaN, ±∞
-    if (!(value >= kCushionCodeStep && value < 3.0f * kCushionCodeStep)) return false;
-    cushion = value < 2.0f * kCushionCodeStep ? 0 : 1;
-    const T gauge_pa = units::mmhg_to_pa(T(value - float(cushion + 1) * kCushionCodeStep));
+  // Range-checks `gauge_mmhg` for `cushion`; false (nothing changes) when
+  // it is not finite or outside [0, P1 target) and the overpressure limit.
+  bool request(const ControlConfig<T>& c, T p1_ref_pa, int cushion, float gauge_mmhg) {
+    if (!(gauge_mmhg == gauge_mmhg && gauge_mmhg - gauge_mmhg == 0.0f)) return false;  // NaN, ±∞
+    const T gauge_pa = units::mmhg_to_pa(T(gauge_mmhg));
     const T atm = c.bench.atmospheric_pressure_pa;
     if (!(gauge_pa >= T(0) && gauge_pa + atm < p1_ref_pa && gauge_pa < c.safety.max_tank_gauge_pa)) return false;
     const int tank = tank_of(cushion);
