@@ -102,7 +102,8 @@ void print_schema() {
   schema["blob_bytes"] = kBlobSize;
   schema["payload_bytes"] = kPayloadSize;
   schema["choices"] = {{"controller", hmcl::control::kControllerKindNames},
-                       {"paper.sign", hmcl::control::kPaperSignNames}};
+                       {"paper.sign", hmcl::control::kPaperSignNames},
+                       {"reference.shape", hmcl::control::kReferenceShapeNames}};
   schema["fields"] = fields;
   std::cout << schema.dump(1) << "\n";
 }

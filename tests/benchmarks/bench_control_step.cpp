@@ -100,7 +100,8 @@ void BM_FblController(benchmark::State& state) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(control::fbl_command(c.bench, c.fbl, g_max, c.control_period_s, x,
                                                   c.cushion_conductances, r.state.reference.volume(1),
-                                                  r.state.reference.volume(2), true, r.state.p1_ref_pa, memory));
+                                                  r.state.reference.volume(2), control::through_heart_valve<T>(true),
+                                                  r.state.p1_ref_pa, memory));
   }
   state.SetItemsProcessed(state.iterations());
 }

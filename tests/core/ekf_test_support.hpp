@@ -73,7 +73,7 @@ class DesignModelRun {
   model::GasConductances<double> step() {
     const auto cmd = control::fbl_command(bench_, control::FblGains<double>{0.9, 0.5, 0.9}, g_max_, kDt, x_,
                                           closed_, reference_.volume(1), reference_.volume(2),
-                                          reference_.segment(1) == control::BeatSegment::ejection,
+                                          reference_.pressure_guide(1),
                                           bench_.atmospheric_pressure_pa + units::mmhg_to_pa(160.0), memory_);
     reference_.advance();
     x_ = truth_step(bench_, x_, cmd.conductances, tuning_, kDt, rng_);

@@ -38,7 +38,7 @@ Step one_step(const model::BenchParameters<double>& b, const BenchState<double>&
   control::FblMemory<double> memory{previous_target_pa, true};
   const double p1_ref = b.atmospheric_pressure_pa + mmhg_to_pa(160.0);
   const auto cmd = control::fbl_command(b, kGains, unlimited(), kDt, x, closed(), v_ref_next,
-                                        v_ref_after_next, ejecting, p1_ref, memory);
+                                        v_ref_after_next, control::through_heart_valve<double>(ejecting), p1_ref, memory);
   if (cmd.lv_valve_saturated || cmd.heart_valve_clamped) return out;
   const BenchState<double> next = model::euler_step(b, x, cmd.conductances, kDt);
   const auto p_next = model::bench_pressures(b, next);
@@ -108,7 +108,8 @@ TEST(FblController, LyapunovFunctionNeverIncreasesAlongAClosedLoopRun) {
   auto v_ref = [&](int k) { return ml_to_m3(62.0) + ml_to_m3(0.04) * k; };
   for (int k = 0; k < 500; ++k) {
     const auto cmd = control::fbl_command(b, kGains, unlimited(), kDt, x, closed(),
-                                          v_ref(k + 1), v_ref(k + 2), false, p1_ref, memory);
+                                          v_ref(k + 1), v_ref(k + 2), control::through_heart_valve<double>(false), p1_ref,
+                                          memory);
     const double l = control::fbl_lyapunov(w, cmd.volume_error_next_m3, cmd.pressure_error_pa);
     const auto theta = model::ideal_valve_openings(model::bench_pressures(b, x));
     if (k > 1 && theta.mitral == 1.0 && !cmd.lv_valve_saturated && !cmd.heart_valve_clamped) {
@@ -134,7 +135,8 @@ TEST(FblController, OnlyOneLvValveOpensAndNeitherAgainstItsPressureDrop) {
     control::FblMemory<double> memory;
     const auto cmd = control::fbl_command(b, kGains, g_max, kDt, x, closed(),
                                           x[model::kLvLiquidVolume] + ml_to_m3(rng.uniform(-3, 3)),
-                                          x[model::kLvLiquidVolume] + ml_to_m3(rng.uniform(-3, 3)), trial % 2 == 0,
+                                          x[model::kLvLiquidVolume] + ml_to_m3(rng.uniform(-3, 3)),
+                                          control::through_heart_valve<double>(trial % 2 == 0),
                                           b.atmospheric_pressure_pa + mmhg_to_pa(160.0), memory);
     const auto& g = cmd.conductances;
     const auto p = model::bench_pressures(b, x);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "hmcl/control/reference_generator.hpp"
 #include "hmcl/math/half_cosine.hpp"
@@ -12,9 +13,11 @@ namespace {
 using hmcl::control::BeatSegment;
 using hmcl::control::ReferenceGenerator;
 using hmcl::control::ReferenceSettings;
+using hmcl::control::ReferenceShape;
 
 constexpr double kDt = 1e-3;
 const ReferenceSettings<double> kPv{60.0, 118.56e-6, 50.04e-6, 0.3, 0.7};
+const ReferenceSettings<double> kPhysiological{60.0, 118.56e-6, 50.04e-6, 0.3, 0.7, ReferenceShape::physiological};
 
 TEST(HalfCosine, MatchesTheLibraryCosineToBelowOneInTenMillion) {
   for (int i = 0; i <= 10000; ++i) {
@@ -113,19 +116,111 @@ TEST(ReferenceGenerator, LookaheadKeptAcrossBeatsAndRequests) {
   }
 }
 
-TEST(ReferenceGenerator, FloatAndDoubleAgree) {
+// The largest difference of the float and the double reference over a minute.
+double worst_float_double_gap(const ReferenceSettings<double>& s) {
   ReferenceGenerator<double> d;
   ReferenceGenerator<float> f;
-  d.reset(kPv, kDt);
-  f.reset({60.0f, 118.56e-6f, 50.04e-6f, 0.3f, 0.7f}, float(kDt));
+  d.reset(s, kDt);
+  f.reset({float(s.heart_rate_bpm), float(s.v_max_m3), float(s.v_min_m3), float(s.ejection_s_per_sqrt_s),
+           float(s.fill_fraction_of_diastole), s.shape},
+          float(kDt));
   double worst = 0;
   for (int k = 0; k < 60000; ++k) {
     worst = std::max(worst, std::abs(d.volume() - double(f.volume())));
     d.advance();
     f.advance();
   }
+  return worst;
+}
+
+TEST(ReferenceGenerator, FloatAndDoubleAgree) {
   // Float rounds the ramp and the phase; it must not drift over a minute.
-  EXPECT_LT(worst, 0.001e-6) << "float and double references part over 60 s";
+  EXPECT_LT(worst_float_double_gap(kPv), 0.001e-6) << "float and double references part over 60 s";
+}
+
+// One physiological beat, sampled finely: where each phase starts, and the
+// volume at each boundary.
+struct PhaseTimes {
+  std::vector<BeatSegment> order;
+  std::vector<double> start_s, start_m3;
+};
+PhaseTimes phases_of_one_beat(ReferenceGenerator<double>& r, double dt) {
+  PhaseTimes p;
+  const int beat = r.beat_index();
+  for (int k = 0; r.beat_index() == beat; ++k) {
+    if (p.order.empty() || p.order.back() != r.segment()) {
+      p.order.push_back(r.segment());
+      p.start_s.push_back(k * dt);
+      p.start_m3.push_back(r.volume());
+    }
+    r.advance();
+  }
+  return p;
+}
+
+TEST(ReferenceGenerator, PhysiologicalBeatHasItsPhasesInOrderAndAnEarlyEjectionPeak) {
+  constexpr double dt = 1e-4;
+  ReferenceGenerator<double> r;
+  r.reset(kPhysiological, dt);
+  const PhaseTimes p = phases_of_one_beat(r, dt);
+  const std::vector<BeatSegment> want{BeatSegment::isovolumic_contraction, BeatSegment::ejection,
+                                      BeatSegment::isovolumic_relaxation,  BeatSegment::filling,
+                                      BeatSegment::diastasis,              BeatSegment::atrial_kick};
+  ASSERT_EQ(p.order, want);
+  // At 60 bpm (√T = 1) the durations are the constants in seconds.
+  EXPECT_NEAR(p.start_s[1], 0.045, dt);         // isovolumic contraction
+  EXPECT_NEAR(p.start_s[2] - p.start_s[1], 0.3, dt);  // ejection c·√T
+  EXPECT_NEAR(p.start_s[3] - p.start_s[2], 0.07, dt);  // isovolumic relaxation
+  EXPECT_NEAR(p.start_s[4] - p.start_s[3], 0.3, dt);   // rapid filling
+  EXPECT_NEAR(1.0 - p.start_s[5], 0.12, dt);           // the atrial kick ends the beat
+  const double swing = kPv.v_max_m3 - kPv.v_min_m3;
+  EXPECT_NEAR(p.start_m3[2], kPv.v_min_m3, 1e-12);
+  // Diastasis lasts 0.165 s (≥ 0.1 s): 5 % of the filling; the atrial kick 20 %.
+  EXPECT_NEAR(p.start_m3[5] - p.start_m3[4], 0.05 * swing, 1e-12);
+  EXPECT_NEAR(kPv.v_max_m3 - p.start_m3[5], 0.2 * swing, 1e-12);
+
+  // The ejection flow, by differences: peaks at a quarter of the ejection.
+  ReferenceGenerator<double> e;
+  e.reset(kPhysiological, dt);
+  double peak_flow = 0, peak_s = 0, previous = e.volume();
+  for (int k = 1; k * dt < 0.5; ++k) {
+    e.advance();
+    const double flow = (previous - e.volume()) / dt;
+    if (flow > peak_flow) {
+      peak_flow = flow;
+      peak_s = (k - 0.5) * dt;
+    }
+    previous = e.volume();
+  }
+  EXPECT_NEAR((peak_s - 0.045) / 0.3, 0.25, 2 * dt / 0.3);
+  // 20·u(1 − u)³ peaks at 20·(1/4)(3/4)³ = 2.109 times the mean flow.
+  EXPECT_NEAR(peak_flow, 20 * 0.25 * 0.421875 * swing / 0.3, 1e-3 * peak_flow);
+}
+
+// Fast rates shorten the isovolumic phases and then the diastasis (to none);
+// every beat from 20 to 250 bpm, at every ejection constant allowed, still
+// goes from V_max to V_min and back, never outside them.
+TEST(ReferenceGenerator, PhysiologicalBeatFitsEveryRate) {
+  constexpr double dt = 1e-4;
+  for (double c : {0.05, 0.3, double(hmcl::control::kMaxEjectionSPerSqrtS)}) {
+    for (double bpm : {20.0, 60.0, 120.0, 180.0, 250.0}) {
+      ReferenceGenerator<double> r;
+      r.reset({bpm, 118.56e-6, 50.04e-6, c, 0.7, ReferenceShape::physiological}, dt);
+      double lo = 1, hi = 0;
+      for (int k = 0; k < int(2 * 60.0 / bpm / dt) + 1; ++k) {
+        r.advance();
+        lo = std::min(lo, r.volume());
+        hi = std::max(hi, r.volume());
+      }
+      EXPECT_NEAR(lo, 50.04e-6, 1e-9) << bpm << " bpm, c " << c;
+      EXPECT_NEAR(hi, 118.56e-6, 1e-12) << bpm << " bpm, c " << c;
+      EXPECT_EQ(r.beat_index(), 2) << bpm << " bpm, c " << c;
+    }
+  }
+}
+
+TEST(ReferenceGenerator, PhysiologicalFloatAndDoubleAgree) {
+  EXPECT_LT(worst_float_double_gap(kPhysiological), 0.001e-6) << "float and double references part over 60 s";
 }
 
 }  // namespace

@@ -31,11 +31,11 @@ std::uint32_t le32(const Blob& b, std::size_t at) {
 TEST(ConfigBlob, HeaderPayloadAndCrcAreWhereTheFormatSays) {
   const config::Config c = pv_config();
   const Blob blob = encode_blob(c);
-  ASSERT_EQ(blob.size(), 771u);
-  EXPECT_EQ(config::kPayloadSize, 761u);
+  ASSERT_EQ(blob.size(), 772u);
+  EXPECT_EQ(config::kPayloadSize, 762u);
   EXPECT_EQ(std::string(blob.begin(), blob.begin() + 4), "HMCG") << "magic, little-endian";
-  EXPECT_EQ(le16(blob, 4), 4u) << "format version";
-  EXPECT_EQ(le16(blob, 6), 771u) << "blob_length counts the whole blob";
+  EXPECT_EQ(le16(blob, 4), 5u) << "format version";
+  EXPECT_EQ(le16(blob, 6), 772u) << "blob_length counts the whole blob";
   EXPECT_EQ(le32(blob, 8), std::bit_cast<std::uint32_t>(c.bench.gas_constant_j_per_kg_k)) << "first payload field";
   EXPECT_EQ(le16(blob, 8 + 733 - 4), c.safety.max_missing_steps) << "format 2's u16 before its last";
   EXPECT_EQ(le16(blob, 8 + 733 - 2), c.safety.max_rejected_steps) << "format 2's last payload field";
@@ -43,15 +43,16 @@ TEST(ConfigBlob, HeaderPayloadAndCrcAreWhereTheFormatSays) {
       << "format 3's field follows format 2's payload";
   EXPECT_EQ(le32(blob, 8 + 737), std::bit_cast<std::uint32_t>(c.calibration.total_fill_m3))
       << "format 4's fields follow format 3's";
-  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(769));
-  EXPECT_EQ(le16(blob, 769), crc) << "CRC-16 of everything before it, little-endian";
+  EXPECT_EQ(blob[8 + 761], static_cast<std::uint8_t>(c.reference.shape)) << "format 5's field follows format 4's";
+  const std::uint16_t crc = telemetry::crc16::compute(std::span<const std::uint8_t>{blob}.first(770));
+  EXPECT_EQ(le16(blob, 770), crc) << "CRC-16 of everything before it, little-endian";
 }
 
 TEST(ConfigBlob, EveryFieldHasItsOwnBytesInDeclarationOrder) {
   const config::Config c = pv_config();
   const Blob original = encode_blob_unchecked(c);
   const auto fields = flatten(c);
-  ASSERT_EQ(fields.size(), 199u) << "scalars of ControlConfig<float>, arrays element by element";
+  ASSERT_EQ(fields.size(), 200u) << "scalars of ControlConfig<float>, arrays element by element";
 
   // Change one scalar at a time: exactly its own bytes change, and each
   // field's bytes come after the previous field's.
@@ -98,7 +99,7 @@ TEST(ConfigBlob, RoundTripIsBitExact) {
   ASSERT_TRUE(result.ok()) << describe(result.error);
   EXPECT_TRUE(same_bits(decoded, original));
   EXPECT_EQ(encode_blob(decoded), blob);
-  EXPECT_EQ(result.crc, le16(blob, 769));
+  EXPECT_EQ(result.crc, le16(blob, 770));
 }
 
 TEST(ConfigBlob, RoundTripKeepsAwkwardButValidFloatsBitForBit) {
@@ -147,16 +148,17 @@ TEST(ConfigBlob, HeaderProblemsAreNamedInCheckOrder) {
     return decode_error_of(b);
   };
   EXPECT_EQ(with([](Blob& b) { b.resize(7); }).error, BlobError::too_short);
-  EXPECT_EQ(with([](Blob& b) { b.resize(770); }).error, BlobError::too_short);
+  EXPECT_EQ(with([](Blob& b) { b.resize(771); }).error, BlobError::too_short);
   EXPECT_EQ(with([](Blob& b) { b[0] = 'X'; }).error, BlobError::bad_magic);
   EXPECT_EQ(with([](Blob& b) { std::fill(b.begin(), b.end(), 0xFF); }).error, BlobError::bad_magic)
       << "erased flash";
   EXPECT_EQ(with([](Blob& b) { b[4] = 1; }).error, BlobError::unsupported_format_version) << "older than read";
-  EXPECT_EQ(with([](Blob& b) { b[4] = 5; }).error, BlobError::unsupported_format_version) << "newer than this board";
+  EXPECT_EQ(with([](Blob& b) { b[4] = 6; }).error, BlobError::unsupported_format_version) << "newer than this board";
+  EXPECT_EQ(with([](Blob& b) { b[4] = 4; }).error, BlobError::bad_length) << "format 4 is read, at its own length";
   EXPECT_EQ(with([](Blob& b) { b[4] = 2; }).error, BlobError::bad_length) << "format 2 is read, at its own length";
   EXPECT_EQ(with([](Blob& b) { b[6] = static_cast<std::uint8_t>(b[6] + 1); }).error, BlobError::bad_length);
   EXPECT_EQ(with([](Blob& b) { b[100] ^= 0x10; }).error, BlobError::crc_mismatch);
-  EXPECT_EQ(with([](Blob& b) { b[769] ^= 0x01; }).error, BlobError::crc_mismatch);
+  EXPECT_EQ(with([](Blob& b) { b[770] ^= 0x01; }).error, BlobError::crc_mismatch);
   EXPECT_TRUE(with([](Blob& b) { b.push_back(0xAA); }).ok()) << "trailing bytes (rest of a flash slot) are ignored";
   for (const auto& e : {with([](Blob& b) { b[0] = 'X'; }), with([](Blob& b) { b[100] ^= 0x10; })}) {
     EXPECT_EQ(e.field, Field::none) << "header problems name no field";

@@ -64,7 +64,8 @@ TEST(ConfigFieldTable, NumbersAndNamesFollowTheRows) {
   EXPECT_STREQ(config::to_string(Field::none), "header");
   EXPECT_STREQ(config::to_string(static_cast<Field>(config::kFieldCount)), "unknown field");
   EXPECT_EQ(config::payload_size(2), 733u) << "format 2 as released";
-  EXPECT_EQ(config::kPayloadSize, 761u);
+  EXPECT_EQ(config::payload_size(4), 761u) << "format 4 as released";
+  EXPECT_EQ(config::kPayloadSize, 762u);
 }
 
 // A struct's own default, where it has one, is the table's.
@@ -143,6 +144,7 @@ TEST(ConfigFieldTable, SiBoundsAreTheKeyRangesConverted) {
 TEST(ConfigFieldTable, OlderFormatDecodesWithNewFieldsAtTheirDefaults) {
   config::Config c = hmcl::firmware::testing::pv_config();
   c.ekf.disagreement_gate_factor = 7.0f;
+  c.reference.shape = hmcl::control::ReferenceShape::physiological;
   std::array<std::uint8_t, config::kBlobSize> current{};
   ASSERT_TRUE(config::encode(c, current).ok());
 
@@ -161,6 +163,7 @@ TEST(ConfigFieldTable, OlderFormatDecodesWithNewFieldsAtTheirDefaults) {
   ASSERT_TRUE(result.ok()) << config::to_string(result.error.field);
   EXPECT_EQ(decoded.ekf.disagreement_gate_factor, 3.0f) << "not carried by format 2: the table's default";
   EXPECT_EQ(decoded.calibration.total_fill_m3, 0.0f) << "format 4's: no stated fill";
+  EXPECT_EQ(decoded.reference.shape, hmcl::control::ReferenceShape::half_cosine) << "format 5's: Table 2's beat";
   // Every field newer than format 2 at the table's default, the rest c's.
   config::Config expected = c;
   config::visit_fields(

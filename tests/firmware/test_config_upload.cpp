@@ -227,7 +227,7 @@ TEST(ConfigUpload, ValidBlobIsAppliedWhileStoppedAndAckedWithItsCrc) {
   (void)rig.take_sent();
   const Blob blob = encode_blob(pv_config({"heart_rate_bpm=80", "fbl.a_volume=0.85"}));
   const auto acks = rig.upload(blob);
-  ASSERT_EQ(acks.size(), 18u) << "771 bytes in chunks of 45";
+  ASSERT_EQ(acks.size(), 18u) << "772 bytes in chunks of 45";
   for (std::size_t i = 0; i + 1 < acks.size(); ++i) {
     EXPECT_EQ(acks[i].result, ConfigResult::chunk_stored) << "chunk " << i;
     EXPECT_EQ(acks[i].next_offset, (i + 1) * telemetry::kConfigChunkDataSize);
@@ -355,7 +355,7 @@ TEST(ConfigUpload, ChunksOfTheWrongSizeAreRefused) {
   EXPECT_EQ(rig.send_chunk(too_long)->result, ConfigResult::rejected_bad_length);
   telemetry::ConfigChunk overrun = CoreRig::chunk_of(blob, 765);
   overrun.offset = 765;
-  overrun.length = 7;  // 765 + 7 > 771
+  overrun.length = 8;  // 765 + 8 > 772
   EXPECT_EQ(rig.send_chunk(overrun)->result, ConfigResult::rejected_bad_length);
   EXPECT_EQ(rig.app.counters().config_chunks_received, 4u);
 }

@@ -76,35 +76,51 @@ add_test(NAME qemu_lockstep_summary_comparison_sees_the_double_core
 set_tests_properties(qemu_lockstep_pv_summary_equals_host_float_core qemu_lockstep_summary_comparison_sees_the_double_core
   PROPERTIES FIXTURES_REQUIRED "qemu_pv_run;host_float_pv_run;host_double_pv_run")
 
+# A short lockstep run of pv with SETTINGS under QEMU and its host float-core
+# twin; the log must replay bit for bit over PERIODS (plus REPLAY_CHECKS, the
+# replay's extra counts) and the two summaries must be equal.
+function(hmcl_qemu_lockstep_case name periods)
+  cmake_parse_arguments(PARSE_ARGV 2 case "" "" "SETTINGS;REPLAY_CHECKS")
+  add_test(NAME qemu_lockstep_${name}_run
+    COMMAND ${run_test} --qemu --fresh ${work}/${name}-qemu.log --fresh ${work}/${name}-qemu.json
+            ${hmcl_qemu_firmware}
+            -- ${sim} --scenario pv ${case_SETTINGS} --target qemu --image ${hmcl_qemu_firmware}
+            --log ${work}/${name}-qemu.log --summary ${work}/${name}-qemu.json --quiet)
+  set_tests_properties(qemu_lockstep_${name}_run PROPERTIES FIXTURES_SETUP qemu_${name}_run TIMEOUT 600)
+  add_test(NAME host_float_${name}_run
+    COMMAND ${run_test} --fresh ${work}/${name}-host-float.json
+            -- ${sim} --scenario pv ${case_SETTINGS} --set core_scalar=float
+            --summary ${work}/${name}-host-float.json --quiet)
+  set_tests_properties(host_float_${name}_run PROPERTIES FIXTURES_SETUP host_float_${name}_run)
+  add_test(NAME qemu_lockstep_${name}_bit_exact
+    COMMAND ${run_test} ${work}/${name}-qemu.log
+            -- python3 ${check_replay} ${replay} ${work}/${name}-qemu.log --board qemu-mps2-an500 --periods ${periods}
+            ${case_REPLAY_CHECKS})
+  set_tests_properties(qemu_lockstep_${name}_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_${name}_run)
+  add_test(NAME qemu_lockstep_${name}_summary_equals_host_float_core
+    COMMAND ${run_test} ${work}/${name}-qemu.json ${work}/${name}-host-float.json
+            -- python3 ${compare} ${work}/${name}-qemu.json ${work}/${name}-host-float.json --a-from-board-id=2)
+  set_tests_properties(qemu_lockstep_${name}_summary_equals_host_float_core PROPERTIES
+    FIXTURES_REQUIRED "qemu_${name}_run;host_float_${name}_run")
+endfunction()
+
 # The transducer calibration on the firmware (docs/control.md §9): a short pv
 # run after the calibration command, with offsets and spans on every channel;
 # every valve frame and the CalibrationReport equal the host float core's
 # (the lockstep compares each), the log replays bit for bit (the replay
 # compares the report too), and the summary — the calibration's findings
 # with it — equals the host float run's.
-set(hmcl_calibration_errors --set calibration.run=true --set "sensors.bias_mmhg=[0.5,-1,1.5,-2,2,0.7,-0.4]"
-    --set "sensors.span_error_percent=[0.3,-0.8,1,0.2,-1,0.6,-0.5]" --duration 2 --set summary_beats=1)
-add_test(NAME qemu_lockstep_calibration_run
-  COMMAND ${run_test} --qemu --fresh ${work}/calibration-qemu.log --fresh ${work}/calibration-qemu.json
-          ${hmcl_qemu_firmware}
-          -- ${sim} --scenario pv ${hmcl_calibration_errors} --target qemu --image ${hmcl_qemu_firmware}
-          --log ${work}/calibration-qemu.log --summary ${work}/calibration-qemu.json --quiet)
-set_tests_properties(qemu_lockstep_calibration_run PROPERTIES FIXTURES_SETUP qemu_calibration_run TIMEOUT 600)
-add_test(NAME host_float_calibration_run
-  COMMAND ${run_test} --fresh ${work}/calibration-host-float.json
-          -- ${sim} --scenario pv ${hmcl_calibration_errors} --set core_scalar=float
-          --summary ${work}/calibration-host-float.json --quiet)
-set_tests_properties(host_float_calibration_run PROPERTIES FIXTURES_SETUP host_float_calibration_run)
-add_test(NAME qemu_lockstep_calibration_bit_exact
-  COMMAND ${run_test} ${work}/calibration-qemu.log
-          -- python3 ${check_replay} ${replay} ${work}/calibration-qemu.log --board qemu-mps2-an500 --periods 15500
-          --calibration-reports 1)
-set_tests_properties(qemu_lockstep_calibration_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_calibration_run)
-add_test(NAME qemu_lockstep_calibration_summary_equals_host_float_core
-  COMMAND ${run_test} ${work}/calibration-qemu.json ${work}/calibration-host-float.json
-          -- python3 ${compare} ${work}/calibration-qemu.json ${work}/calibration-host-float.json --a-from-board-id=2)
-set_tests_properties(qemu_lockstep_calibration_summary_equals_host_float_core PROPERTIES
-  FIXTURES_REQUIRED "qemu_calibration_run;host_float_calibration_run")
+hmcl_qemu_lockstep_case(calibration 15500
+  SETTINGS --set calibration.run=true --set "sensors.bias_mmhg=[0.5,-1,1.5,-2,2,0.7,-0.4]"
+           --set "sensors.span_error_percent=[0.3,-0.8,1,0.2,-1,0.6,-0.5]" --duration 2 --set summary_beats=1
+  REPLAY_CHECKS --calibration-reports 1)
+
+# The physiological beat on the firmware (docs/control.md §5): a 10 s run at
+# 70 bpm with reference.shape physiological — its isovolumic pressure ramps
+# and early-peaking ejection — replays bit for bit, and its summary (the
+# waveform figures with it) equals the host float run's.
+hmcl_qemu_lockstep_case(physiological 10000
+  SETTINGS --set reference.shape=physiological --set heart_rate_bpm=70 --duration 10)
 
 # Each failure must end with exit status 3 and its message; the script's
 # `timeout` is only a hang guard (it fails with "hung"), never a speed check.

@@ -80,7 +80,7 @@ TEST(ExportConfigCommandLine, NameThatIsNotACppNameIsRefused) {
   const Result valid = run("--scenario pv --namespace a::b_2::_c --name kBlob_1");
   EXPECT_EQ(valid.exit_code, 0) << valid.output;
   EXPECT_TRUE(contains(valid.output, "namespace a::b_2::_c {")) << valid.output;
-  EXPECT_TRUE(contains(valid.output, "std::array<std::uint8_t, 771> kBlob_1{{")) << valid.output;
+  EXPECT_TRUE(contains(valid.output, "std::array<std::uint8_t, 772> kBlob_1{{")) << valid.output;
 }
 
 // A newline in a name or description ends the line comment it is printed in;

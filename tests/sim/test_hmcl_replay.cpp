@@ -409,7 +409,7 @@ TEST_F(Replay, ConfigChunkLongerThanItsDataIsRefusedAndNamed) {
     const std::string log = write_frames("long-chunk.log", damaged);
     const std::string says = "frame at byte " + std::to_string(list[c.frame].offset) + ": ConfigChunk at offset " +
                              std::to_string(chunk.offset) + " says it holds " + std::to_string(c.length) +
-                             " bytes of a 771-byte configuration; a chunk holds 1 to 45";
+                             " bytes of a 772-byte configuration; a chunk holds 1 to 45";
     for (const std::string check : {"", " --check"}) {
       const std::string csv = file("long-chunk.csv");
       const Result cli = run("hmcl-replay", log + check + " --csv " + csv);

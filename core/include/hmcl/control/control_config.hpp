@@ -24,8 +24,10 @@ enum class ControllerKind : std::uint8_t { fbl, paper };
 // The names a scenario gives the choices, in enumerator order.
 inline constexpr std::array<const char*, 2> kControllerKindNames{"fbl", "paper"};
 inline constexpr std::array<const char*, 2> kPaperSignNames{"printed", "corrected"};
+inline constexpr std::array<const char*, 2> kReferenceShapeNames{"half_cosine", "physiological"};
 constexpr std::span<const char* const> choice_names(ControllerKind) noexcept { return kControllerKindNames; }
 constexpr std::span<const char* const> choice_names(PaperSign) noexcept { return kPaperSignNames; }
+constexpr std::span<const char* const> choice_names(ReferenceShape) noexcept { return kReferenceShapeNames; }
 
 template <typename T>
 struct ControlConfig {

@@ -145,7 +145,7 @@ model::GasConductances<T> controller_conductances(ControlState<T>& s, const Cont
   s.report.fbl = fbl_command(bench, c.fbl, g_max, c.control_period_s, x, s.report.estimated_pressures_pa,
                              c.cushion_conductances,
                              s.reference.volume_next(), s.reference.volume_after_next(),
-                             s.reference.segment(1) == BeatSegment::ejection, s.p1_ref_pa, s.fbl);
+                             s.reference.pressure_guide(1), s.p1_ref_pa, s.fbl);
   return s.report.fbl.conductances;
 }
 

@@ -12,7 +12,9 @@
 //  2. valve inversion: the LV pressure that makes the open heart valve pass
 //     Q*: filling, P*[k+1] = P_LA[k+1] − R_m·Q*; ejection,
 //     P*[k+1] = P_AO[k+1] + R_ao·(−Q*). Which valve is the reference
-//     generator's segment, so the choice flips exactly twice per beat.
+//     generator's segment, so the choice flips exactly twice per beat. In an
+//     isovolumic phase (both valves shut, V_ref flat) the target is the
+//     reference's share of the way from P_LA to P_AO instead.
 //  3. pressure loop: P_LV[k+1] = P*[k+1] − a_P·e_P[k], e_P = P* − P_LV,
 //     fixes the LV gas mass m*[k+1] through the gas law and the head.
 //  4. gas valves: ṁ* = (m*[k+1] − m[k])/Δt is delivered by g2 (ṁ* > 0) or
@@ -88,10 +90,11 @@ template <typename T>
 FblCommand<T> fbl_command(const model::BenchParameters<T>& bench, const FblGains<T>& gains,
                           const model::GasConductances<T>& g_max, T dt_s, const model::BenchState<T>& x,
                           const model::BenchPressures<T>& p, const model::GasConductances<T>& held,
-                          T v_ref_next_m3, T v_ref_after_next_m3, bool ejecting, T p1_ref_pa, FblMemory<T>& memory) {
+                          T v_ref_next_m3, T v_ref_after_next_m3, const LvPressureGuide<T>& guide, T p1_ref_pa,
+                          FblMemory<T>& memory) {
   using namespace model;
   FblCommand<T> cmd;
-  cmd.ejecting = ejecting;
+  cmd.ejecting = guide.path == LvPath::aortic;
 
   // 1. Volume loop, on the states at k+1. Only the cushion valves (g4..g7,
   // held by the caller) act on them; g1..g3 of this period do not.
@@ -104,14 +107,17 @@ FblCommand<T> fbl_command(const model::BenchParameters<T>& bench, const FblGains
 
   // 2. Invert the open heart valve's flow law; a valve passes flow one way only.
   T target;
-  if (ejecting) {
+  if (guide.path == LvPath::aortic) {
     const T out = q_wanted < T(0) ? -q_wanted : T(0);
     target = next.ao_pressure_pa + bench.aortic_resistance_pa_s_per_m3 * out;
     cmd.heart_valve_clamped = !(q_wanted < T(0));
-  } else {
+  } else if (guide.path == LvPath::mitral) {
     const T in = q_wanted > T(0) ? q_wanted : T(0);
     target = next.la_pressure_pa - bench.mitral_resistance_pa_s_per_m3 * in;
     cmd.heart_valve_clamped = !(q_wanted > T(0));
+  } else {
+    // Both valves shut: no flow to ask for, V_LV holds while P_LV moves between them.
+    target = next.la_pressure_pa + guide.aortic_share * (next.ao_pressure_pa - next.la_pressure_pa);
   }
   cmd.target_lv_pressure_pa = target;
 
@@ -149,9 +155,9 @@ template <typename T>
 FblCommand<T> fbl_command(const model::BenchParameters<T>& bench, const FblGains<T>& gains,
                           const model::GasConductances<T>& g_max, T dt_s, const model::BenchState<T>& x,
                           const model::GasConductances<T>& held, T v_ref_next_m3, T v_ref_after_next_m3,
-                          bool ejecting, T p1_ref_pa, FblMemory<T>& memory) {
+                          const LvPressureGuide<T>& guide, T p1_ref_pa, FblMemory<T>& memory) {
   return fbl_command(bench, gains, g_max, dt_s, x, model::bench_pressures(bench, x), held, v_ref_next_m3,
-                     v_ref_after_next_m3, ejecting, p1_ref_pa, memory);
+                     v_ref_after_next_m3, guide, p1_ref_pa, memory);
 }
 
 // The closed-loop error matrix A_e of the cascade for the open valve of
