@@ -8,6 +8,7 @@ add_library(hmcl_sim STATIC
   src/sensor_model.cpp
   src/open_loop_drive.cpp
   src/closed_loop_drive.cpp
+  src/beat_waveform.cpp
   src/run_summary.cpp
   src/run.cpp
   src/link_log.cpp

@@ -263,6 +263,14 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
                 r.p_lv_min_mmhg, r.p_ao_max_mmhg, r.p_ao_min_mmhg, r.p_la_mean_mmhg);
     std::printf("  V_LV %.1f / %.1f ml   SV %.1f ml   CO %.2f L/min\n", r.v_lv_max_ml, r.v_lv_min_ml, r.sv_ml,
                 r.co_l_min);
+    // NaN figures (no valve cycle seen) print as "nan": not measured.
+    std::printf("  beat: ejection %.0f ms (systolic %.0f %%)   isovolumic contraction %.0f ms, relaxation %.0f ms\n"
+                "  peak aortic flow at %.0f %%, peak P_LV at %.0f %% of ejection   dP/dt %+.0f / %+.0f mmHg/s\n"
+                "  means P_LV %.1f, P_AO %.1f (DBP + %.2f·PP), P_LA %.1f mmHg   regurgitation AO %.2f, mitral %.2f ml\n",
+                r.ejection_ms, 100.0 * r.systolic_fraction, r.isovolumic_contraction_ms, r.isovolumic_relaxation_ms,
+                r.peak_aortic_flow_percent_of_ejection, r.peak_p_lv_percent_of_ejection, r.dp_dt_max_mmhg_s,
+                r.dp_dt_min_mmhg_s, r.p_lv_mean_mmhg, r.p_ao_mean_mmhg, r.p_ao_mean_pulse_fraction, r.p_la_mean_mmhg,
+                r.aortic_regurgitant_volume_ml, r.mitral_regurgitant_volume_ml);
   }
   if (std::isfinite(r.r_ao_estimate_mean_dyn_s_cm5)) {
     std::printf("  R estimated (mean) / bench: R_AO %.1f / %.1f   R_sys %.0f / %.0f   R_mitral %.1f / %.1f dyn·s/cm⁵\n",

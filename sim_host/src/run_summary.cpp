@@ -91,7 +91,16 @@ nlohmann::json RunSummary::to_json() const {
       {"p_ao_min_mmhg", number_or_null(p_ao_min_mmhg)}, {"p_ao_mean_mmhg", number_or_null(p_ao_mean_mmhg)},
       {"p_la_mean_mmhg", number_or_null(p_la_mean_mmhg)}, {"v_lv_max_ml", number_or_null(v_lv_max_ml)},
       {"v_lv_min_ml", number_or_null(v_lv_min_ml)}, {"sv_ml", number_or_null(sv_ml)},
-      {"co_l_min", number_or_null(co_l_min)}, {"hr_bpm", hr_bpm}, {"r_ao_dyn_s_cm5", r_ao_dyn_s_cm5},
+      {"co_l_min", number_or_null(co_l_min)}, {"ejection_ms", number_or_null(ejection_ms)},
+      {"isovolumic_contraction_ms", number_or_null(isovolumic_contraction_ms)},
+      {"isovolumic_relaxation_ms", number_or_null(isovolumic_relaxation_ms)},
+      {"peak_aortic_flow_percent_of_ejection", number_or_null(peak_aortic_flow_percent_of_ejection)},
+      {"peak_p_lv_percent_of_ejection", number_or_null(peak_p_lv_percent_of_ejection)},
+      {"systolic_fraction", number_or_null(systolic_fraction)},
+      {"dp_dt_max_mmhg_s", number_or_null(dp_dt_max_mmhg_s)}, {"dp_dt_min_mmhg_s", number_or_null(dp_dt_min_mmhg_s)},
+      {"p_ao_mean_pulse_fraction", number_or_null(p_ao_mean_pulse_fraction)},
+      {"aortic_regurgitant_volume_ml", number_or_null(aortic_regurgitant_volume_ml)},
+      {"mitral_regurgitant_volume_ml", number_or_null(mitral_regurgitant_volume_ml)}, {"hr_bpm", hr_bpm}, {"r_ao_dyn_s_cm5", r_ao_dyn_s_cm5},
       {"r_sys_dyn_s_cm5", r_sys_dyn_s_cm5}, {"r_mitral_dyn_s_cm5", r_mitral_dyn_s_cm5},
       {"r_ao_estimate_mean_dyn_s_cm5", number_or_null(r_ao_estimate_mean_dyn_s_cm5)},
       {"r_sys_estimate_mean_dyn_s_cm5", number_or_null(r_sys_estimate_mean_dyn_s_cm5)},
@@ -156,6 +165,25 @@ void SummaryAccumulator::add(const Sample& s) {
     beats_.back().index = s.beat_index;
   }
   Beat& b = beats_.back();
+  if (auto cycle = valve_cycles_.add(s.beat_index, s.t_s, s.mitral_open, s.aortic_open, s.aortic_flow_m3_per_s,
+                                     s.p_lv_pa_gauge)) {
+    for (auto it = beats_.rbegin(); it != beats_.rend(); ++it) {
+      if (it->index == cycle->beat_index) {
+        it->cycle = cycle;
+        break;
+      }
+    }
+  }
+  if (have_last_ && s.t_s > last_t_s_) {
+    const double dt = s.t_s - last_t_s_;
+    const double dp_dt = (s.p_lv_pa_gauge - last_p_lv_pa_) / dt;
+    b.dp_dt_max = std::max(b.dp_dt_max, dp_dt);
+    b.dp_dt_min = std::min(b.dp_dt_min, dp_dt);
+    b.aortic_regurgitant += std::max(0.0, -s.aortic_flow_m3_per_s) * dt;
+    b.mitral_regurgitant += std::max(0.0, -s.mitral_flow_m3_per_s) * dt;
+  }
+  last_t_s_ = s.t_s;
+  last_p_lv_pa_ = s.p_lv_pa_gauge;
   b.p_lv_max = std::max(b.p_lv_max, s.p_lv_pa_gauge);
   b.p_lv_min = std::min(b.p_lv_min, s.p_lv_pa_gauge);
   b.p_ao_max = std::max(b.p_ao_max, s.p_ao_pa_gauge);
@@ -200,9 +228,27 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
   const int complete = beats_.empty() ? 0 : static_cast<int>(beats_.size()) - 1;
   const int first = std::max(0, complete - summary_beats_);
   Beat total;
+  FiniteSum ejection, contraction, relaxation, flow_share, pressure_share, systolic, dp_max, dp_min, back_ao, back_mi;
   for (int i = first; i < complete; ++i) {
     const Beat& b = beats_[i];
     const double n = double(complete - first);
+    // The first beat's dP/dt has no previous sample at its start; a beat of
+    // one sample none at all.
+    if (b.dp_dt_max > -1e300) {
+      dp_max.add(pa_to_mmhg(b.dp_dt_max));
+      dp_min.add(pa_to_mmhg(b.dp_dt_min));
+    }
+    back_ao.add(m3_to_ml(b.aortic_regurgitant));
+    back_mi.add(m3_to_ml(b.mitral_regurgitant));
+    if (b.cycle) {
+      const ValveCycle& c = *b.cycle;
+      ejection.add(1e3 * c.ejection_s);
+      contraction.add(1e3 * c.isovolumic_contraction_s);
+      relaxation.add(1e3 * c.isovolumic_relaxation_s);
+      flow_share.add(100.0 * c.peak_aortic_flow_share);
+      pressure_share.add(100.0 * c.peak_lv_pressure_share);
+      systolic.add(c.ejection_s / c.cycle_s);
+    }
     r.p_lv_max_mmhg += pa_to_mmhg(b.p_lv_max) / n;
     r.p_lv_min_mmhg += pa_to_mmhg(b.p_lv_min) / n;
     r.p_ao_max_mmhg += pa_to_mmhg(b.p_ao_max) / n;
@@ -224,6 +270,16 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
     for (int k = 0; k < kAuthorityLimitCount; ++k) total.limited[k] += b.limited[k];
   }
   r.beats = complete - first;
+  r.ejection_ms = ejection.mean();
+  r.isovolumic_contraction_ms = contraction.mean();
+  r.isovolumic_relaxation_ms = relaxation.mean();
+  r.peak_aortic_flow_percent_of_ejection = flow_share.mean();
+  r.peak_p_lv_percent_of_ejection = pressure_share.mean();
+  r.systolic_fraction = systolic.mean();
+  r.dp_dt_max_mmhg_s = dp_max.mean();
+  r.dp_dt_min_mmhg_s = dp_min.mean();
+  r.aortic_regurgitant_volume_ml = back_ao.mean();
+  r.mitral_regurgitant_volume_ml = back_mi.mean();
   if (r.beats > 0) {
     r.sv_ml = r.v_lv_max_ml - r.v_lv_min_ml;
     r.valve_switches_per_beat = double(total.switches) / double(r.beats);
@@ -233,6 +289,8 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
     r.p_lv_mean_mmhg = pa_to_mmhg(total.sum_p_lv / n);
     r.p_ao_mean_mmhg = pa_to_mmhg(total.sum_p_ao / n);
     r.p_la_mean_mmhg = pa_to_mmhg(total.sum_p_la / n);
+    const double pulse = r.p_ao_max_mmhg - r.p_ao_min_mmhg;
+    if (pulse > 0.0) r.p_ao_mean_pulse_fraction = (r.p_ao_mean_mmhg - r.p_ao_min_mmhg) / pulse;
     const double co_m3_s = total.sum_q_ao / n;
     r.co_l_min = units::m3_per_s_to_l_per_min(co_m3_s);
     const double dp_pa = (total.sum_p_ao - total.sum_p_la) / n;

@@ -14,6 +14,7 @@
 
 #include "hmcl/calibration/sensor_calibration_procedure.hpp"
 #include "hmcl/model/bench_state.hpp"
+#include "hmcl/sim/beat_waveform.hpp"
 
 namespace hmcl::sim {
 
@@ -46,6 +47,15 @@ struct RunSummary {
   double p_la_mean_mmhg = 0;
   double v_lv_max_ml = 0, v_lv_min_ml = 0, sv_ml = 0;
   double co_l_min = 0;  // mean aortic-valve flow over the window
+  // The waveform's figures (docs/formats.md, "Waveform figures"): means over
+  // the window's valve cycles (beat_waveform.hpp) and beats.
+  double ejection_ms = kNotMeasured, isovolumic_contraction_ms = kNotMeasured,
+         isovolumic_relaxation_ms = kNotMeasured;
+  double peak_aortic_flow_percent_of_ejection = kNotMeasured, peak_p_lv_percent_of_ejection = kNotMeasured;
+  double systolic_fraction = kNotMeasured;  // ejection over the cycle
+  double dp_dt_max_mmhg_s = kNotMeasured, dp_dt_min_mmhg_s = kNotMeasured;  // of the true P_LV, per beat
+  double p_ao_mean_pulse_fraction = kNotMeasured;  // (MAP − DBP) / (SBP − DBP)
+  double aortic_regurgitant_volume_ml = kNotMeasured, mitral_regurgitant_volume_ml = kNotMeasured;  // per beat
   // The bench's true path resistances at the end of the run (the controller's
   // model may differ: plant.*_factor, events).
   double hr_bpm = 0, r_ao_dyn_s_cm5 = 0, r_sys_dyn_s_cm5 = 0, r_mitral_dyn_s_cm5 = 0;
@@ -114,8 +124,9 @@ class SummaryAccumulator {
   struct Sample {
     int beat_index;
     double p_lv_pa_gauge, p_ao_pa_gauge, p_la_pa_gauge;
-    double v_lv_m3, total_liquid_m3, aortic_flow_m3_per_s;
+    double v_lv_m3, total_liquid_m3, aortic_flow_m3_per_s, mitral_flow_m3_per_s;
     double v_ref_m3, v_lv_estimate_m3, v_lv_head_difference_m3;
+    bool mitral_open, aortic_open;  // the plant's heart valves (θ > 1/2)
     bool lv_inlet_open, lv_vent_open;
     unsigned status;  // serial-protocol status bits
     unsigned fault_code;
@@ -162,12 +173,17 @@ class SummaryAccumulator {
     FiniteSum r_ao_estimate, r_sys_estimate, r_mitral_estimate;
     long n = 0, switches = 0;
     long limited[kAuthorityLimitCount] = {};  // periods with each authority-limit bit
+    double dp_dt_max = -1e300, dp_dt_min = 1e300;  // of P_LV, Pa/s
+    double aortic_regurgitant = 0, mitral_regurgitant = 0;  // m³ through each valve backwards
+    std::optional<ValveCycle> cycle;  // the one whose aortic valve opened in this beat
   };
   int summary_beats_;
   Conditions conditions_{};
   double total0_;
   std::vector<Beat> beats_;
   bool last_inlet_ = false, last_vent_ = false, have_last_ = false;
+  double last_t_s_ = 0, last_p_lv_pa_ = 0;
+  ValveCycleDetector valve_cycles_;
   double max_drift_ = 0;
   unsigned faults_ = 0;
   unsigned last_fault_code_ = 0;
