@@ -25,6 +25,7 @@ RUNS = [("half_cosine", 60, [], "Table 2's pv"),
         ("physiological", 60, [], ""),
         ("physiological", 70, [], ""),
         ("physiological", 120, [], ""),
+        ("physiological", 70, ["plant.heart_valves=mynard"], "valves that close on a backflow"),
         ("physiological", 70, ["bench.ao_tank_volume_l=2.2"], "the AO tank 2.2 L, pv 1.1 L: a larger cushion"),
         ("physiological", 70, ["bench.ao_tank_volume_l=2.2", "r_ao_dyn_s_cm5=100"], "and R_AO ×3")]
 COLUMNS = [("ejection_ms", "ejection (ms)", 0), ("systolic_fraction", "systolic", 2),
@@ -34,6 +35,8 @@ COLUMNS = [("ejection_ms", "ejection (ms)", 0), ("systolic_fraction", "systolic"
            ("dp_dt_max_mmhg_s", "dP/dt max (mmHg/s)", 0), ("dp_dt_min_mmhg_s", "dP/dt min", 0),
            ("p_ao_max_mmhg", "SBP", 1), ("p_ao_min_mmhg", "DBP", 1), ("p_ao_mean_mmhg", "MAP", 1),
            ("p_ao_mean_pulse_fraction", "(MAP−DBP)/PP", 2), ("co_l_min", "CO (L/min)", 2),
+           ("aortic_regurgitant_volume_ml", "backflow AO (ml)", 2),
+           ("mitral_regurgitant_volume_ml", "backflow mitral (ml)", 2),
            ("v_lv_tracking_rmse_ml", "tracking RMSE (ml)", 2), ("authority_limit", "authority limit", None)]
 
 

@@ -4,8 +4,9 @@ docs/performance.md (the blocks between '<!-- BEGIN firmware... -->' and
 '<!-- END firmware... -->'). A benchmark, not a test: it measures and asserts
 nothing.
 
-Each scenario (pv, as: their whole default runs) is run by hmcl-sim with the
-firmware in QEMU in lockstep (--target qemu), and its link log is read back:
+Each scenario (pv, as, svr: their whole default runs, and pv with the
+physiological beat at 70 bpm) is run by hmcl-sim with the firmware in QEMU in
+lockstep (--target qemu), and its link log is read back:
 every ValveCommand carries the instructions of its control step, counted by
 SysTick under -icount (hal/mps2/include/hmcl/mps2/systick.hpp), so the figures
 are exact and the same on every machine and every run. The step profile
@@ -21,7 +22,9 @@ import tempfile
 from pathlib import Path
 
 BUDGET = 20000  # docs/performance.md: instructions per control step, worst case (raised from 8 000 for online estimation)
-SCENARIOS = ["pv", "as", "svr"]
+# (the table's name for the run, scenario, settings)
+SCENARIOS = [("pv", "pv", []), ("as", "as", []), ("svr", "svr", []),
+             ("pv, physiological beat, 70 bpm", "pv", ["reference.shape=physiological", "heart_rate_bpm=70"])]
 
 
 def cobs_decode(data):
@@ -47,16 +50,16 @@ def valve_commands(log_path):
                    int.from_bytes(frame[48:50], "little"))
 
 
-def run_scenario(sim, image, scenario, folder):
-    log = Path(folder) / f"{scenario}.log"
-    summary = Path(folder) / f"{scenario}.json"
+def run_scenario(sim, image, run, log):
+    name, scenario, settings = run
+    summary = log.with_suffix(".json")
     subprocess.run([sim, "--scenario", scenario, "--target", "qemu", "--image", image, "--log", str(log),
-                    "--summary", str(summary), "--quiet"], check=True)
+                    "--summary", str(summary), "--quiet"] + [a for s in settings for a in ("--set", s)], check=True)
     steps = list(valve_commands(log))
     running = [cycles for _, cycles, status in steps if status & 0x1]
     worst = max(range(len(steps)), key=lambda k: steps[k][1])
     wall = json.loads(summary.read_text())["wall_time_s"]
-    return {"scenario": scenario, "periods": len(steps), "median": statistics.median(c for _, c, _ in steps),
+    return {"scenario": name, "periods": len(steps), "median": statistics.median(c for _, c, _ in steps),
             "worst": steps[worst][1], "worst_period": worst, "running_median": statistics.median(running),
             "running_worst": max(running), "first": steps[0][1], "wall_s": wall}
 
@@ -103,7 +106,7 @@ def main():
     sim, image_dir, doc_path = sys.argv[1:]
     image = str(Path(image_dir) / "hmcl_firmware_qemu.elf")
     with tempfile.TemporaryDirectory() as folder:
-        results = [run_scenario(sim, image, s, folder) for s in SCENARIOS]
+        results = [run_scenario(sim, image, run, Path(folder) / f"{i}.log") for i, run in enumerate(SCENARIOS)]
     parts = profile(str(Path(image_dir) / "hmcl_qemu_step_profile.elf"))
     for r in results:
         print(f"{r['scenario']}: {r['periods']} steps, instructions median {r['median']:.0f}, worst {r['worst']} "

@@ -17,14 +17,15 @@ namespace {
 using namespace hmcl;
 
 // Each run once, shared by the tests that read it.
-const sim::RunSummary& pv_run(const std::string& shape, int bpm) {
-  static std::map<std::pair<std::string, int>, sim::RunSummary> cache;
-  const auto key = std::pair{shape, bpm};
+const sim::RunSummary& pv_run(const std::string& shape, int bpm, const std::string& heart_valves = "ideal") {
+  static std::map<std::string, sim::RunSummary> cache;
+  const std::string key = shape + "/" + std::to_string(bpm) + "/" + heart_valves;
   auto it = cache.find(key);
   if (it == cache.end()) {
     sim::ScenarioRequest request;
     request.name = "pv";
-    request.overrides = {"reference.shape=" + shape, "heart_rate_bpm=" + std::to_string(bpm)};
+    request.overrides = {"reference.shape=" + shape, "heart_rate_bpm=" + std::to_string(bpm),
+                         "plant.heart_valves=" + heart_valves};
     it = cache.emplace(key, sim::run_scenario(sim::load_scenario(request), {})).first;
   }
   return it->second;
@@ -52,6 +53,21 @@ TEST(ReferenceShapes, PhysiologicalBeatAtRestHasAHeartsPhasesAndTracks) {
     EXPECT_GE(r.dp_dt_min_mmhg_s, -4000.0);
     EXPECT_EQ(r.aortic_regurgitant_volume_ml, 0.0) << "ideal valves cannot leak";
   }
+}
+
+// Mynard's valves close on a backflow (docs/model.md §4): the summary
+// measures it, a fraction of a millilitre a beat through each valve, and
+// still finds the beat's phases.
+TEST(ReferenceShapes, MynardValvesRegurgitateAndThePhasesAreStillTimed) {
+  const auto& r = pv_run("physiological", 70, "mynard");
+  EXPECT_EQ(r.fault_code, 0u);
+  for (double v : {r.aortic_regurgitant_volume_ml, r.mitral_regurgitant_volume_ml}) {
+    EXPECT_GT(v, 0.05);
+    EXPECT_LT(v, 1.0);
+  }
+  EXPECT_GE(r.isovolumic_contraction_ms, 30.0);
+  EXPECT_GE(r.isovolumic_relaxation_ms, 40.0);
+  EXPECT_LE(r.v_lv_tracking_rmse_ml, 1.5);
 }
 
 // At 120 bpm diastole is too short for this bench to fill the LV through the
