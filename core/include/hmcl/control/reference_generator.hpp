@@ -79,8 +79,9 @@ class ReferenceGenerator {
   void reset(const ReferenceSettings<T>& settings, T dt_s) {
     dt_ = dt_s;
     pending_ = settings;
-    beat_ = make_beat(settings, settings.v_max_m3);
-    next_ = make_beat(pending_, beat_.v_max_m3);
+    current_ = 0;
+    form_beat(beats_[0], settings, settings.v_max_m3);
+    form_beat(beats_[1], pending_, beats_[0].v_max_m3);
     steps_in_beat_ = 0;
     beat_start_offset_s_ = T(0);
     beat_index_ = 0;
@@ -90,7 +91,7 @@ class ReferenceGenerator {
   // Takes effect at the start of the next beat.
   void request(const ReferenceSettings<T>& settings) {
     pending_ = settings;
-    next_ = make_beat(pending_, beat_.v_max_m3);
+    form_beat(next_beat(), pending_, beat().v_max_m3);
     refresh_lookahead();
   }
   const ReferenceSettings<T>& requested() const { return pending_; }
@@ -100,11 +101,11 @@ class ReferenceGenerator {
   void advance() {
     ++steps_in_beat_;
     const T phase = phase_s();
-    if (!(phase < beat_.period_s)) {
-      beat_start_offset_s_ = phase - beat_.period_s;
+    if (!(phase < beat().period_s)) {
+      beat_start_offset_s_ = phase - beat().period_s;
       steps_in_beat_ = 0;
-      beat_ = next_;
-      next_ = make_beat(pending_, beat_.v_max_m3);
+      current_ = 1 - current_;  // the next beat becomes this one, in place
+      form_beat(next_beat(), pending_, beat().v_max_m3);
       ++beat_index_;
     }
     // The controller reads V_ref now and one and two periods ahead; two of
@@ -146,8 +147,8 @@ class ReferenceGenerator {
 
   int beat_index() const { return beat_index_; }
   T phase_s() const { return beat_start_offset_s_ + T(steps_in_beat_) * dt_; }
-  T period_s() const { return beat_.period_s; }
-  T heart_rate_bpm() const { return beat_.heart_rate_bpm; }
+  T period_s() const { return beat().period_s; }
+  T heart_rate_bpm() const { return beat().heart_rate_bpm; }
 
  private:
   // How a segment moves from its start volume to its end volume over u in [0, 1].
@@ -177,8 +178,10 @@ class ReferenceGenerator {
     b.segments[b.count++] = {kind, ramp, start, start + duration_s, duration_s, last ? last->to_m3 : b.v_max_m3, to_m3};
   }
 
-  static Beat make_beat(const ReferenceSettings<T>& s, T start_m3) {
-    Beat b{};
+  // Forms a beat in place: at a beat's start the spare slot is rewritten,
+  // nothing is copied.
+  static void form_beat(Beat& b, const ReferenceSettings<T>& s, T start_m3) {
+    b.count = 0;
     b.heart_rate_bpm = s.heart_rate_bpm;
     b.period_s = T(60) / s.heart_rate_bpm;
     b.v_max_m3 = start_m3;  // the first segment starts here
@@ -221,8 +224,10 @@ class ReferenceGenerator {
       append(b, BeatSegment::atrial_kick, Ramp::half_cosine, atrial_s, s.v_max_m3);
     }
     b.v_max_m3 = s.v_max_m3;
-    return b;
   }
+  const Beat& beat() const { return beats_[current_]; }
+  const Beat& next_beat() const { return beats_[1 - current_]; }
+  Beat& next_beat() { return beats_[1 - current_]; }
 
   void refresh_lookahead() {
     for (int i = 0; i < 3; ++i) lookahead_[i] = volume(i);
@@ -230,8 +235,8 @@ class ReferenceGenerator {
 
   Lookup look(int ahead) const {
     const T phase = beat_start_offset_s_ + T(steps_in_beat_ + ahead) * dt_;
-    if (phase < beat_.period_s) return {&beat_, phase};
-    return {&next_, phase - beat_.period_s};
+    if (phase < beat().period_s) return {&beat(), phase};
+    return {&next_beat(), phase - beat().period_s};
   }
 
   // The segment holding `phase`; the last one holds the rest of the period
@@ -268,8 +273,10 @@ class ReferenceGenerator {
 
   T dt_{};
   ReferenceSettings<T> pending_{};
-  Beat beat_{};
-  Beat next_{};  // the beat after this one, formed when known (one sqrt per beat)
+  // This beat and the next, formed when known (one sqrt per beat); current_
+  // says which is which.
+  Beat beats_[2]{};
+  int current_ = 0;
   int steps_in_beat_ = 0;
   T beat_start_offset_s_{};  // where in its first period this beat began
   int beat_index_ = 0;
