@@ -45,8 +45,9 @@ def measure(hmcl_sim, spec, onset_s, duration_s, work):
     path = os.path.join(work, spec["name"])
     with open(path + ".json", "w") as f:
         json.dump(scenario(spec, onset_s, duration_s), f)
+    log = ["--log", path + ".log"] if spec.get("log") else []
     run = subprocess.run([hmcl_sim, path + ".json", "--csv", path + ".csv", "--summary", path + ".summary.json",
-                          "--quiet"], capture_output=True, text=True)
+                          "--quiet"] + log, capture_output=True, text=True)
     if run.returncode not in (0, 5):  # 5: a fault latched (docs/formats.md, exit codes)
         sys.exit(f"fault_matrix: {spec['name']}: hmcl-sim exited {run.returncode}: {run.stderr.strip()}")
     with open(path + ".summary.json") as f:

@@ -564,6 +564,12 @@ int main(int argc, char** argv) {
     input_error((on_target ? "--target " + o.target_text : std::string("--log")) +
                 " needs the closed-loop drive (key 'drive' is open_loop: there is no controller on a link)");
   }
+  for (const auto& e : scenario.events) {
+    if (e.kind == hmcl::sim::ScenarioEvent::Kind::link_garbage && !(o.log || on_target)) {
+      input_error("key '" + e.name + ".set' = 'fault.link_garbage_bytes' needs a link to write on: --log (the " +
+                  "host core behind the firmware's link) or --target qemu");
+    }
+  }
   // A target runs the float core whatever core_scalar says (docs/firmware.md).
   check_target(o);
 

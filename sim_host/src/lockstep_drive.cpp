@@ -5,6 +5,7 @@
 #include <bit>
 #include <cstdio>
 #include <sstream>
+#include <vector>
 
 #include "firmware/application.hpp"
 #include "firmware/core_controller.hpp"
@@ -338,6 +339,24 @@ std::optional<calibration::CalibrationReport<double>> LockstepDrive::calibration
   return calibration::report_from_frame(*target_calibration_);
 }
 
+bool LockstepDrive::inject_link_garbage(std::size_t bytes) {
+  std::vector<std::uint8_t> noise(bytes + 1, telemetry::kFrameDelimiter);
+  std::uint32_t x = 0x9E3779B9u ^ static_cast<std::uint32_t>(report_.garbage_bytes_sent + 1);  // xorshift32
+  for (std::size_t i = 0; i < bytes; ++i) {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    noise[i] = static_cast<std::uint8_t>(x);
+  }
+  try {
+    link_->write(noise);
+  } catch (const LinkError& e) {
+    throw LinkError(std::string(e.what()) + " (while sending " + std::to_string(bytes) + " bytes of link garbage)");
+  }
+  report_.garbage_bytes_sent += static_cast<long>(bytes);
+  return true;
+}
+
 DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
   std::uint32_t sample_sequence = 0;
   send(sensor_frame(sample), &sample_sequence);
@@ -488,6 +507,7 @@ class LoggedHostDrive final : public Drive {
   telemetry::CommandResult command(telemetry::CommandCode code, float value) override {
     return lockstep_.command(code, value);
   }
+  bool inject_link_garbage(std::size_t bytes) override { return lockstep_.inject_link_garbage(bytes); }
 
  private:
   void describe_controller(DriveStep& d) const {

@@ -496,6 +496,11 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
         plant.set_compressor_pressure(atm);
       } else if (e.kind == ScenarioEvent::Kind::liquid_leak) {
         plant.set_liquid_leak(e.tank, units::ml_to_m3(e.value));
+      } else if (e.kind == ScenarioEvent::Kind::link_garbage) {
+        if (!drive.inject_link_garbage(static_cast<std::size_t>(e.value))) {
+          csv.abandon();
+          throw RunError(e.name + ": fault.link_garbage_bytes needs a drive with a link (hmcl-sim checks before the run)");
+        }
       } else {
         const auto code = e.command_code;
         const auto result = drive.command(code, float(e.value));

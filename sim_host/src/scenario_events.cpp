@@ -25,7 +25,6 @@ constexpr CommandSpec kEventCommands[] = {
     {"set_v_ref_min_ml", control::CommandCode::set_v_ref_min_ml, true, 1.0, 10000.0},
     {"set_p1_ref_mmhg", control::CommandCode::set_p1_ref_mmhg, true, 0.0, 1000.0},
     {"clear_faults", control::CommandCode::clear_faults, false, 0, 0},
-    // 1000 + mmHg: the AO cushion, 2000 + mmHg: the LA's (control/cushion_charge.hpp)
     {"set_ao_cushion_mmhg", control::CommandCode::set_ao_cushion_mmhg, true, 0.0, 1000.0},
     {"set_la_cushion_mmhg", control::CommandCode::set_la_cushion_mmhg, true, 0.0, 1000.0},
 };
@@ -51,11 +50,12 @@ constexpr FaultSpec kFaults[] = {
     {"supply_loss", ScenarioEvent::Kind::supply_loss, 0, 0.0, ""},
     {"gas_leak_kg_per_pa_s", ScenarioEvent::Kind::gas_leak, 3, 1e-6, " kg/(Pa s)"},
     {"liquid_leak_ml_per_s", ScenarioEvent::Kind::liquid_leak, 3, 100.0, " ml/s"},
+    {"link_garbage_bytes", ScenarioEvent::Kind::link_garbage, 0, 100000.0, " bytes"},
 };
 constexpr const char* kFaultList =
     "fault.sensor_open[0..6], fault.sensor_short[0..6], fault.sensor_stuck[0..6], fault.sensor_noise_mmhg[0..6], "
     "fault.valve_stuck_open[0..6], fault.valve_stuck_closed[0..6], fault.supply_loss, "
-    "fault.gas_leak_kg_per_pa_s[0..2], fault.liquid_leak_ml_per_s[0..2]";
+    "fault.gas_leak_kg_per_pa_s[0..2], fault.liquid_leak_ml_per_s[0..2], fault.link_garbage_bytes";
 
 }  // namespace
 

@@ -276,17 +276,8 @@ namespace {
 // sides of its limit: a model disagreement that persists (sensors failing
 // together) and a path conductance scale held on its bound.
 TEST(SupervisorVerdicts, PersistentDisagreementAndAScaleOnItsBoundLatch) {
-  safety::SafetyLimits<double> limits;
-  limits.max_tank_gauge_pa = 1e9;
-  limits.max_balance_gauge_pa = 1e9;
-  limits.min_lv_volume_m3 = 0.0;
-  limits.max_lv_volume_m3 = 1.0;
-  limits.max_missing_steps = 20;
-  limits.max_rejected_steps = 50;
-  safety::SupervisorInputs<double> in;
-  in.measured_gauge_pa.setZero();
-  in.usable_mask = in.enabled_mask = 0x7F;
-  in.lv_volume_estimate_m3 = 1e-4;
+  const safety::SafetyLimits<double> limits = test::wide_safety_limits();
+  safety::SupervisorInputs<double> in = test::still_supervisor_inputs();
 
   safety::SupervisorState s;
   in.model_disagreement = true;

@@ -274,6 +274,37 @@ TEST(LockstepDrive, AConfigurationTheTargetRefusesIsNamed) {
       << error;
 }
 
+// fault.link_garbage_bytes (docs/safety.md): 20 000 bytes of noise written
+// on the link at 2 s reach the firmware's Application, which drops them as
+// frame errors and acts on none: the run is the one without them, bit for
+// bit, and every period's ValveCommand came back.
+TEST(LockstepDrive, LinkGarbageFromAScenarioEventIsDroppedAndChangesNothing) {
+  const std::vector<std::string> base{"duration_s=7"};
+  std::vector<std::string> with_garbage = base;
+  with_garbage.push_back(R"(events=[{"t_s": 2, "set": "fault.link_garbage_bytes", "value": 20000}])");
+  sim::RunSummary runs[2];
+  std::uint64_t frame_errors[2] = {};
+  for (int i = 0; i < 2; ++i) {
+    const sim::Scenario scenario = load_named_scenario("pv", i == 0 ? base : with_garbage);
+    auto target = std::make_unique<InProcessTarget>();
+    const InProcessTarget& far_end = *target;
+    sim::LockstepDrive drive(scenario, std::move(target), nullptr, short_timeouts());
+    runs[i] = sim::run_scenario(scenario, {std::nullopt, true}, drive);
+    EXPECT_EQ(drive.target_report()->periods, 7000) << i;
+    EXPECT_EQ(drive.target_report()->mirror_mismatches, 0) << drive.target_report()->first_mismatch_detail;
+    EXPECT_EQ(drive.target_report()->garbage_bytes_sent, i == 0 ? 0 : 20000);
+    EXPECT_EQ(far_end.app().counters().samples_received, 7000u) << i;
+    EXPECT_EQ(far_end.app().counters().commands_received, 1u) << "only the run's start: no command out of noise";
+    frame_errors[i] = far_end.app().receive_counters().total_errors();
+  }
+  EXPECT_EQ(frame_errors[0], 0u);
+  EXPECT_GT(frame_errors[1], 50u) << "20 000 random bytes hold ≈ 78 zero bytes: as many bad frames";
+  EXPECT_EQ(runs[1].fault_code, 0u);
+  EXPECT_EQ(runs[1].p_lv_max_mmhg, runs[0].p_lv_max_mmhg);
+  EXPECT_EQ(runs[1].v_lv_tracking_rmse_ml, runs[0].v_lv_tracking_rmse_ml);
+  EXPECT_EQ(runs[1].sv_ml, runs[0].sv_ml);
+}
+
 TEST(LockstepDrive, TheTargetResynchronisesAfterGarbageFromTheHost) {
   auto target = std::make_unique<InProcessTarget>();
   const InProcessTarget& far_end = *target;

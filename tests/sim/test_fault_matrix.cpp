@@ -73,8 +73,9 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
                                      {"duration_s", duration},   {"events", {event}}};
     const std::string base = (dir / name).string();
     std::ofstream(base + ".json") << scenario.dump();
+    const std::string log = row.value("log", false) ? " --log " + base + ".log" : "";
     const auto run = test::run_tool("hmcl-sim", base + ".json --csv " + base + ".csv --summary " + base +
-                                                    ".summary.json --quiet");
+                                                    ".summary.json --quiet" + log);
     // A row is detected (its bits must latch) or tolerated (nothing may
     // latch, and the loop must still track); there is no third kind.
     const bool tolerated = row.value("tolerated", false);

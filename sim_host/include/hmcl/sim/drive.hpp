@@ -109,6 +109,9 @@ class Drive {
   }
   // What the run saw of a target on a link; none for a drive on the host.
   virtual const LockstepReport* target_report() const { return nullptr; }
+  // Writes `bytes` of noise on the link before the next frame (a scenario's
+  // fault.link_garbage_bytes); false for a drive without a link.
+  virtual bool inject_link_garbage(std::size_t /*bytes*/) { return false; }
   // The last transducer calibration (docs/control.md §9); none for a drive
   // without a controller or before any.
   virtual std::optional<calibration::CalibrationReport<double>> calibration_report() const { return std::nullopt; }

@@ -56,6 +56,7 @@ struct LockstepReport {
   long first_mismatch = -1;     // period index, -1 if none
   std::string first_mismatch_detail;
   long telemetry_frames = 0;
+  long garbage_bytes_sent = 0;  // fault.link_garbage_bytes
   std::vector<std::uint32_t> step_cycles;  // ValveCommand.step_cycles, one per period
 };
 
@@ -73,6 +74,10 @@ class LockstepDrive final : public Drive {
   // awaited; the mirror takes it too. Returns the target's answer.
   telemetry::CommandResult command(telemetry::CommandCode code, float value) override;
   const LockstepReport* target_report() const override { return &report_; }
+  // Noise, then a frame delimiter, so that the next frame arrives whole:
+  // the target must drop it as frame errors and act on none of it. Not in
+  // the log (it is no frame).
+  bool inject_link_garbage(std::size_t bytes) override;
   // The target's last calibration: the mirror's report when there is a
   // mirror (the target's frame equals it bit for bit, or the run says it
   // differs), else what the target's CalibrationReport frame says.
