@@ -489,10 +489,47 @@ struct BenchPlant::Impl {
 
   static constexpr int kMaxEventsPerPeriod = 16;
 
-  // Integrates from t to t_target: RK4 steps, each split where a valve switches.
+  // An upper bound of the liquid side's fastest rate (Gershgorin on the
+  // volumes' Jacobian, every path taken as open): a tank's bottom pressure
+  // moves by c_t = P_gas/V_gas + k_t per unit of liquid, each path passes
+  // 1/R of a pressure difference. Near a cushion's collapse c_t grows
+  // without bound and a fixed step would go unstable (RK4's limit is
+  // h·λ ≈ 2.8); normal beats are at h·λ ≈ 0.4 (docs/performance.md).
+  double liquid_rate_bound(const double* v) const {
+    std::array<double, model::kLiquidTankCount> c{};
+    for (int t = 0; t < model::kLiquidTankCount; ++t) {
+      const auto& tank = bench.tank(t);
+      const double gas_volume = tank.total_volume_m3 - v[model::kLiquidTanks[t].liquid_volume];
+      const double gas_pa = v[model::kLiquidTanks[t].gas_mass] * bench.rt() / gas_volume;
+      c[std::size_t(t)] = gas_pa / gas_volume + bench.head_per_volume(tank);
+    }
+    const double conductance[3] = {1.0 / bench.mitral_resistance_pa_s_per_m3, 1.0 / bench.aortic_resistance_pa_s_per_m3,
+                                   1.0 / bench.systemic_resistance_pa_s_per_m3};
+    double bound = 0.0;
+    for (int t = 0; t < model::kLiquidTankCount; ++t) {
+      double row = 0.0;
+      for (int p = 0; p < model::kLiquidPathCount; ++p) {
+        const auto& path = model::kLiquidPaths[p];
+        if (path.from != t && path.to != t) continue;
+        const int other = path.from == t ? path.to : path.from;
+        row += (c[std::size_t(t)] + c[std::size_t(other)]) * conductance[p];
+      }
+      bound = std::max(bound, row);
+    }
+    return bound;
+  }
+  static constexpr double kStableRk4StepRate = 1.5;  // h·λ kept at or below this
+
+  // Integrates from t to t_target: RK4 steps, each split where a valve
+  // switches, and shortened where the liquid side is stiff.
   void integrate_fixed(double t_target) {
     std::array<double, kMaxSize> trial{}, past{};
     double h_max = t_target - t;
+    const double stable_h = kStableRk4StepRate / liquid_rate_bound(fixed.data());
+    if (stable_h < h_max) {
+      if (stable_h < 1e-3 * h_max) left_domain(t);
+      h_max = (t_target - t) / std::ceil((t_target - t) / stable_h);
+    }
     int halvings = 0;
     while (t < t_target) {
       const double remaining = t_target - t;

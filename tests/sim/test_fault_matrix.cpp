@@ -82,31 +82,46 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
     ASSERT_NE(tolerated, row.contains("detected_as")) << "a row is either detected_as or tolerated";
     const std::uint16_t expected = tolerated ? 0 : fault_bits(row["detected_as"]);
     ASSERT_TRUE(tolerated || expected != 0) << "a detected row names its fault bits";
-    // Exit 5: the supervisor latched a fault (docs/formats.md).
-    ASSERT_EQ(run.exit_code, expected ? 5 : 0) << run.output;
-
-    const auto summary = read_json(base + ".summary.json");
-    const auto code = summary["fault_code"].get<std::uint16_t>();
-    if (tolerated) {
-      EXPECT_EQ(code, 0) << "a tolerated row latched " << code << ": update the matrix";
-      EXPECT_LE(summary["v_lv_tracking_rmse_ml"].get<double>(), row["max_tracking_rmse_ml"].get<double>());
+    // Exit 5: the supervisor latched a fault (docs/formats.md). A row whose
+    // bench leaves the model after the latch (`floods`: a tank filled up in
+    // the safe state) ends as a failed run, exit 3, its CSV kept as .partial
+    // and no summary: what it latched is read from the CSV.
+    const bool floods = row.contains("floods");
+    ASSERT_FALSE(floods && tolerated) << "a row that floods is a detected one";
+    if (floods) {
+      ASSERT_EQ(run.exit_code, 3) << run.output;
+      EXPECT_NE(run.output.find(row["floods"].get<std::string>()), std::string::npos) << run.output;
     } else {
-      EXPECT_EQ(code & expected, expected) << "fault_code " << code;
+      ASSERT_EQ(run.exit_code, expected ? 5 : 0) << run.output;
+    }
+    const std::string csv_path = base + (floods ? ".csv.partial" : ".csv");
+    nlohmann::json summary;
+    if (!floods) {
+      summary = read_json(base + ".summary.json");
+      const auto code = summary["fault_code"].get<std::uint16_t>();
+      if (tolerated) {
+        EXPECT_EQ(code, 0) << "a tolerated row latched " << code << ": update the matrix";
+        EXPECT_LE(summary["v_lv_tracking_rmse_ml"].get<double>(), row["max_tracking_rmse_ml"].get<double>());
+      } else {
+        EXPECT_EQ(code & expected, expected) << "fault_code " << code;
+      }
     }
 
-    const auto rows = test::read_csv(base + ".csv");
+    const auto rows = test::read_csv(csv_path);
     ASSERT_GT(rows.size(), 1u);
     const auto& header = rows.front();
     const auto t_col = test::column(header, "t_s"), status_col = test::column(header, "status"),
                fault_col = test::column(header, "fault_code"), p_lv_col = test::column(header, "p_lv_mmhg"),
-               p1_col = test::column(header, "p1_mmhg");
-    const double period_s = summary["control_period_s"].get<double>();
+               p1_col = test::column(header, "p1_mmhg"), v_lv_col = test::column(header, "v_lv_ml");
+    const double period_s = std::stod(rows[2][t_col]) - std::stod(rows[1][t_col]);
     long detected = -1, safe = -1;
+    std::uint16_t latched = 0;
     double p_lv_peak = -1e9, p1_peak = -1e9;
     for (std::size_t i = 1; i < rows.size(); ++i) {
       if (std::stod(rows[i][t_col]) < onset_s - 0.5 * period_s) continue;
       const long period = long(i - 1);
       if (detected < 0 && std::stol(rows[i][fault_col]) != 0) detected = period;
+      latched = static_cast<std::uint16_t>(latched | std::stol(rows[i][fault_col]));
       if (safe < 0 && (std::stol(rows[i][status_col]) & control::status_bits::kSafeState)) safe = period;
       p_lv_peak = std::max(p_lv_peak, std::stod(rows[i][p_lv_col]));
       p1_peak = std::max(p1_peak, std::stod(rows[i][p1_col]));
@@ -116,12 +131,19 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
       ASSERT_GE(safe, 0) << "latched at period " << detected << " but never safe";
       EXPECT_LE(safe - detected, kMaxPeriodsToSafeState);
     }
-    if (!row.contains("p_lv_exempt")) {
-      EXPECT_LE(p_lv_peak, kMaxPlvMmhg);
-    }
+    EXPECT_LE(p_lv_peak, kMaxPlvMmhg);
     EXPECT_LE(p1_peak, kMaxP1Mmhg);
-    EXPECT_GE(summary["v_lv_min_under_control_ml"].get<double>(), kMinVlvMl);
-    EXPECT_LE(summary["v_lv_max_under_control_ml"].get<double>(), kMaxVlvMl);
+    if (floods) {
+      EXPECT_EQ(latched & expected, expected) << "fault_code " << latched;
+      for (std::size_t i = 1; i < rows.size(); ++i) {  // the true V_LV while under control
+        if (!(std::stol(rows[i][status_col]) & control::status_bits::kRunning)) continue;
+        EXPECT_GE(std::stod(rows[i][v_lv_col]), kMinVlvMl) << rows[i][t_col];
+        EXPECT_LE(std::stod(rows[i][v_lv_col]), kMaxVlvMl) << rows[i][t_col];
+      }
+    } else {
+      EXPECT_GE(summary["v_lv_min_under_control_ml"].get<double>(), kMinVlvMl);
+      EXPECT_LE(summary["v_lv_max_under_control_ml"].get<double>(), kMaxVlvMl);
+    }
   }();
   fs::remove_all(dir);
 }
