@@ -142,27 +142,27 @@ struct BenchPlant::Impl {
   // tank while it holds liquid) and gas through Tank 1's relief valve
   // (PlantOptions, open above its set pressure). Nothing else in the
   // equations changes, so everything else stays conserved.
-  BenchState<double> losses_rate(const BenchState<double>& x) const {
+  // `p` the state's pressures (model::bench_pressures).
+  BenchState<double> losses_rate(const BenchState<double>& x, const model::BenchPressures<double>& p) const {
     BenchState<double> rate = BenchState<double>::Zero();
     for (int t = 0; t < model::kLiquidTankCount; ++t) {
       const int liquid = model::kLiquidTanks[t].liquid_volume;
       if (x[liquid] > 0.0) rate[liquid] = -liquid_leak_m3_per_s[std::size_t(t)];
     }
-    const double above_set_pa = balance_pressure_pa(x) - relief_opens_at_pa();
-    if (above_set_pa > 0.0) rate[model::kBalanceGasMass] = -options.relief_valve_kg_per_pa_s * above_set_pa;
+    if (relief_open(p)) rate[model::kBalanceGasMass] = -options.relief_valve_kg_per_pa_s * relief_excess_pa(p);
     return rate;
   }
-  double balance_pressure_pa(const BenchState<double>& x) const {
-    return x[model::kBalanceGasMass] * bench.rt() / bench.balance_tank_volume_m3;
+  double relief_excess_pa(const model::BenchPressures<double>& p) const {
+    return p[model::kBalancePressure] - (bench.atmospheric_pressure_pa + options.relief_valve_gauge_pa);
   }
-  double relief_opens_at_pa() const { return bench.atmospheric_pressure_pa + options.relief_valve_gauge_pa; }
+  bool relief_open(const model::BenchPressures<double>& p) const { return relief_excess_pa(p) > 0.0; }
 
   void rhs(double time, const double* v, double* dv) const {
     const BenchState<double> x = bench_state(v);
     const auto p = model::bench_pressures(bench, x);
     const auto g = conductances_at(time);
     const auto flows = model::bench_flows(bench, p, g, opening(v));
-    Eigen::Map<BenchState<double>>{dv} = model::bench_state_rate(flows) + losses_rate(x);
+    Eigen::Map<BenchState<double>>{dv} = model::bench_state_rate(flows) + losses_rate(x, p);
     if (zeta_offset >= 0) {
       dv[zeta_offset + kMitral] =
           model::mynard_opening_rate(options.mitral, v[zeta_offset + kMitral], model::mitral_forward_pa(p));
@@ -188,12 +188,11 @@ struct BenchPlant::Impl {
     const model::StateMatrix<double> df_dx = df_dp * dp_dx;
     for (int r = 0; r < kStateSize; ++r)
       for (int c = 0; c < kStateSize; ++c) SM_ELEMENT_D(J, r, c) = df_dx(r, c);
-    if (balance_pressure_pa(x) > relief_opens_at_pa()) {
-      SM_ELEMENT_D(J, model::kBalanceGasMass, model::kBalanceGasMass) -=
-          options.relief_valve_kg_per_pa_s * bench.rt() / bench.balance_tank_volume_m3;
-    }
-
     const auto p = model::bench_pressures(bench, x);
+    if (relief_open(p)) {
+      SM_ELEMENT_D(J, model::kBalanceGasMass, model::kBalanceGasMass) -=
+          options.relief_valve_kg_per_pa_s * dp_dx(model::kBalancePressure, model::kBalanceGasMass);
+    }
     const double forward[2] = {model::mitral_forward_pa(p), model::aortic_forward_pa(p)};
     // Rows of ∂(forward ΔP)/∂x: mitral P_LA − P_LV, aortic P_LV − P_AO.
     const Eigen::Matrix<double, 1, kStateSize> d_forward[2] = {
@@ -359,7 +358,7 @@ struct BenchPlant::Impl {
     if (!physical(v)) return false;
     p = model::bench_pressures(bench, x);
     st.forward = {model::mitral_forward_pa(p), model::aortic_forward_pa(p)};
-    st.leak = losses_rate(x);
+    st.leak = losses_rate(x, p);
     return true;
   }
 
@@ -496,12 +495,12 @@ struct BenchPlant::Impl {
   // without bound and a fixed step would go unstable (RK4's limit is
   // h·λ ≈ 2.8); normal beats are at h·λ ≈ 0.4 (docs/performance.md).
   double liquid_rate_bound(const double* v) const {
+    const model::BenchPressures<double> p = model::bench_pressures(bench, bench_state(v));
     std::array<double, model::kLiquidTankCount> c{};
     for (int t = 0; t < model::kLiquidTankCount; ++t) {
       const auto& tank = bench.tank(t);
       const double gas_volume = tank.total_volume_m3 - v[model::kLiquidTanks[t].liquid_volume];
-      const double gas_pa = v[model::kLiquidTanks[t].gas_mass] * bench.rt() / gas_volume;
-      c[std::size_t(t)] = gas_pa / gas_volume + bench.head_per_volume(tank);
+      c[std::size_t(t)] = p[model::kLiquidTanks[t].gas_pressure] / gas_volume + bench.head_per_volume(tank);
     }
     const double conductance[3] = {1.0 / bench.mitral_resistance_pa_s_per_m3, 1.0 / bench.aortic_resistance_pa_s_per_m3,
                                    1.0 / bench.systemic_resistance_pa_s_per_m3};

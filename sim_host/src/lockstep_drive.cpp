@@ -87,12 +87,7 @@ WireFrame wire_bytes(const M& message, std::uint32_t sequence) {
 std::vector<telemetry::ConfigChunk> chunks_of(const std::vector<std::uint8_t>& blob) {
   std::vector<telemetry::ConfigChunk> chunks;
   for (std::size_t offset = 0; offset < blob.size(); offset += telemetry::kConfigChunkDataSize) {
-    telemetry::ConfigChunk chunk{};
-    chunk.total_length = static_cast<std::uint16_t>(blob.size());
-    chunk.offset = static_cast<std::uint16_t>(offset);
-    chunk.length = static_cast<std::uint8_t>(std::min(telemetry::kConfigChunkDataSize, blob.size() - offset));
-    std::copy_n(blob.begin() + static_cast<std::ptrdiff_t>(offset), chunk.length, chunk.data.begin());
-    chunks.push_back(chunk);
+    chunks.push_back(telemetry::config_chunk_at(blob, offset));
   }
   return chunks;
 }

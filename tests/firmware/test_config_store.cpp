@@ -268,12 +268,7 @@ struct PersistingRig {
 
   void upload(const Blob& blob) {
     for (std::size_t offset = 0; offset < blob.size(); offset += telemetry::kConfigChunkDataSize) {
-      telemetry::ConfigChunk chunk{};
-      chunk.total_length = static_cast<std::uint16_t>(blob.size());
-      chunk.offset = static_cast<std::uint16_t>(offset);
-      chunk.length = static_cast<std::uint8_t>(std::min(telemetry::kConfigChunkDataSize, blob.size() - offset));
-      std::copy_n(blob.begin() + static_cast<std::ptrdiff_t>(offset), chunk.length, chunk.data.begin());
-      send(chunk);
+      send(telemetry::config_chunk_at(blob, offset));
     }
   }
 

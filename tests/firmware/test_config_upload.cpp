@@ -103,13 +103,7 @@ struct CoreRig : Fakes<CoreController<float>> {
   }
 
   static telemetry::ConfigChunk chunk_of(const Blob& blob, std::size_t offset) {
-    telemetry::ConfigChunk chunk{};
-    chunk.total_length = static_cast<std::uint16_t>(blob.size());
-    chunk.offset = static_cast<std::uint16_t>(offset);
-    const std::size_t length = std::min(telemetry::kConfigChunkDataSize, blob.size() - offset);
-    chunk.length = static_cast<std::uint8_t>(length);
-    std::copy_n(blob.begin() + static_cast<std::ptrdiff_t>(offset), length, chunk.data.begin());
-    return chunk;
+    return telemetry::config_chunk_at(blob, offset);
   }
 };
 

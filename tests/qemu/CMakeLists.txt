@@ -84,16 +84,19 @@ set_tests_properties(qemu_lockstep_pv_summary_equals_host_float_core qemu_lockst
 # twin; the log must replay bit for bit over PERIODS (plus REPLAY_CHECKS, the
 # replay's extra counts) and the two summaries must be equal.
 function(hmcl_qemu_lockstep_case name periods)
-  cmake_parse_arguments(PARSE_ARGV 2 case "" "" "SETTINGS;REPLAY_CHECKS")
+  cmake_parse_arguments(PARSE_ARGV 2 case "" "SCENARIO" "SETTINGS;REPLAY_CHECKS")
+  if(NOT case_SCENARIO)
+    set(case_SCENARIO pv)
+  endif()
   add_test(NAME qemu_lockstep_${name}_run
     COMMAND ${run_test} --qemu --fresh ${work}/${name}-qemu.log --fresh ${work}/${name}-qemu.json
             ${hmcl_qemu_firmware}
-            -- ${sim} --scenario pv ${case_SETTINGS} --target qemu --image ${hmcl_qemu_firmware}
+            -- ${sim} --scenario ${case_SCENARIO} ${case_SETTINGS} --target qemu --image ${hmcl_qemu_firmware}
             --log ${work}/${name}-qemu.log --summary ${work}/${name}-qemu.json --quiet)
   set_tests_properties(qemu_lockstep_${name}_run PROPERTIES FIXTURES_SETUP qemu_${name}_run TIMEOUT 600)
   add_test(NAME host_float_${name}_run
     COMMAND ${run_test} --fresh ${work}/${name}-host-float.json
-            -- ${sim} --scenario pv ${case_SETTINGS} --set core_scalar=float
+            -- ${sim} --scenario ${case_SCENARIO} ${case_SETTINGS} --set core_scalar=float
             --summary ${work}/${name}-host-float.json --quiet)
   set_tests_properties(host_float_${name}_run PROPERTIES FIXTURES_SETUP host_float_${name}_run)
   add_test(NAME qemu_lockstep_${name}_bit_exact
@@ -154,27 +157,9 @@ set_tests_properties(qemu_lockstep_both_links_write_the_same_log PROPERTIES
 # The cushion charge on the firmware (set_ao_cushion_mmhg, docs/control.md §10):
 # the hypertensive preset with its AO cushion at 70 mmHg and the command that
 # brings it to the preset's 96.91 at t = 1 s — bit for bit the host float core's.
-set(hmcl_cushion_charge --scenario hypertensive-70 --duration 10 --set initial.ao_gas_mmhg=70
-    --set "events=[{\"t_s\": 1, \"command\": \"set_ao_cushion_mmhg\", \"value\": 96.91}]")
-add_test(NAME qemu_lockstep_cushion_charge_run
-  COMMAND ${run_test} --qemu --fresh ${work}/cushion-qemu.log --fresh ${work}/cushion-qemu.json
-          ${hmcl_qemu_firmware}
-          -- ${sim} ${hmcl_cushion_charge} --target qemu --image ${hmcl_qemu_firmware}
-          --log ${work}/cushion-qemu.log --summary ${work}/cushion-qemu.json --quiet)
-set_tests_properties(qemu_lockstep_cushion_charge_run PROPERTIES FIXTURES_SETUP qemu_cushion_run TIMEOUT 600)
-add_test(NAME host_float_cushion_charge_run
-  COMMAND ${run_test} --fresh ${work}/cushion-host-float.json
-          -- ${sim} ${hmcl_cushion_charge} --set core_scalar=float --summary ${work}/cushion-host-float.json --quiet)
-set_tests_properties(host_float_cushion_charge_run PROPERTIES FIXTURES_SETUP host_float_cushion_run)
-add_test(NAME qemu_lockstep_cushion_charge_bit_exact
-  COMMAND ${run_test} ${work}/cushion-qemu.log
-          -- python3 ${check_replay} ${replay} ${work}/cushion-qemu.log --board qemu-mps2-an500 --periods 10000)
-set_tests_properties(qemu_lockstep_cushion_charge_bit_exact PROPERTIES FIXTURES_REQUIRED qemu_cushion_run)
-add_test(NAME qemu_lockstep_cushion_charge_summary_equals_host_float_core
-  COMMAND ${run_test} ${work}/cushion-qemu.json ${work}/cushion-host-float.json
-          -- python3 ${compare} ${work}/cushion-qemu.json ${work}/cushion-host-float.json --a-from-board-id=2)
-set_tests_properties(qemu_lockstep_cushion_charge_summary_equals_host_float_core PROPERTIES
-  FIXTURES_REQUIRED "qemu_cushion_run;host_float_cushion_run")
+hmcl_qemu_lockstep_case(cushion_charge 10000 SCENARIO hypertensive-70
+  SETTINGS --duration 10 --set initial.ao_gas_mmhg=70
+           --set "events=[{\"t_s\": 1, \"command\": \"set_ao_cushion_mmhg\", \"value\": 96.91}]")
 
 # Each failure must end with exit status 3 and its message; the script's
 # `timeout` is only a hang guard (it fails with "hung"), never a speed check.

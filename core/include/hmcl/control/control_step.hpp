@@ -303,8 +303,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.parameters_at_bound = s.ekf.parameters_at_bound();
   watch.estimator_healthy = s.ekf.healthy(c.bench);
   watch.lv_volume_estimate_m3 = x[kLvLiquidVolume];
-  constexpr std::uint8_t kGasChannels = (1u << kBalancePressure) | (1u << kLvGasPressure);
-  if ((r.usable_mask & kGasChannels) == kGasChannels) {
+  if ((r.usable_mask & safety::kGasBalanceChannelMask) == safety::kGasBalanceChannelMask) {
     if (s.gas_balance.add(c.bench, absolute, c.sensor_sigma_pa, x, s.applied, c.control_period_s)) {
       watch.gas_imbalance_mask = s.gas_balance.out_mask;
     }

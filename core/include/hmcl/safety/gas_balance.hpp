@@ -30,6 +30,12 @@ namespace hmcl::safety {
 inline constexpr int kGasBalanceSpaceCount = 2;
 inline constexpr std::array<model::GasNode, kGasBalanceSpaceCount> kGasBalanceSpaces{model::GasNode::balance_tank,
                                                                                      model::GasNode::lv_cushion};
+// The pressure channels the balance reads: it runs while all of them are usable.
+inline constexpr std::uint8_t kGasBalanceChannelMask = [] {
+  unsigned mask = 0;
+  for (model::GasNode n : kGasBalanceSpaces) mask |= 1u << model::node(n).pressure;
+  return static_cast<std::uint8_t>(mask);
+}();
 inline constexpr double kGasBalanceRelativeTolerance = 0.5;
 inline constexpr double kGasBalanceNoiseSigmas = 6.0;
 
@@ -56,6 +62,8 @@ struct GasBalance {
            const model::GasConductances<T>& applied, T control_period_s) {
     const model::GasConductances<T> flow = applied.cwiseProduct(model::gas_valve_pressure_differences(bench, absolute));
     std::array<T, kGasBalanceSpaceCount> mass{}, volume{};
+    static_assert(kGasBalanceSpaces[0] == model::GasNode::balance_tank && kGasBalanceSpaces[1] == model::GasNode::lv_cushion,
+                  "the volumes below are Tank 1's and the LV cushion's");
     volume[0] = bench.balance_tank_volume_m3;
     volume[1] = bench.lv.total_volume_m3 - estimate[model::kLvLiquidVolume];
     for (int n = 0; n < kGasBalanceSpaceCount; ++n) {

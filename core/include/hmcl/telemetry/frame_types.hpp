@@ -10,9 +10,11 @@
 // layout::GasValve i (g1..g7).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
 #include "hmcl/bench_layout.hpp"
 #include "hmcl/telemetry/field_codes.hpp"
@@ -203,6 +205,17 @@ struct ConfigChunk {
     visit(self.data);
   }
 };
+
+// The chunk of `blob` that starts at `offset` (below blob.size()), as a
+// host sends it: up to kConfigChunkDataSize bytes, the rest of data 0.
+inline ConfigChunk config_chunk_at(std::span<const std::uint8_t> blob, std::size_t offset) {
+  ConfigChunk chunk{};
+  chunk.total_length = static_cast<std::uint16_t>(blob.size());
+  chunk.offset = static_cast<std::uint16_t>(offset);
+  chunk.length = static_cast<std::uint8_t>(std::min(kConfigChunkDataSize, blob.size() - offset));
+  std::copy_n(blob.begin() + static_cast<std::ptrdiff_t>(offset), chunk.length, chunk.data.begin());
+  return chunk;
+}
 
 struct ConfigAck {
   static constexpr MessageType kType = MessageType::config_ack;
