@@ -12,7 +12,9 @@
 //   5. decode received bytes and act on Command and ConfigChunk frames,
 //      pausing (flow control) while a reply could not be queued
 //   6. feed the watchdog, but only if no tick arrived while 1-5 ran
-//      (otherwise: overrun, counted and flagged in the status word)
+//      (otherwise: overrun, counted and flagged in the status word;
+//      safety::kOverrunsToLatch overruns in a row latch the controller's
+//      `overrun` fault: safety/overrun_watch.hpp)
 //
 // The valves stay in the safe state from reset until a start command is
 // accepted, and go back to it on stop or when the controller reports a fault.
@@ -38,7 +40,15 @@
 // every status word has the lockstep bit. Frames that answer a command or a
 // chunk go out at once rather than with the next period's batch, since no
 // period comes until the host sends the next sample. There is no tick, so
-// no overrun or missed-tick accounting; the watchdog is fed once per period.
+// no missed-tick accounting, and the watchdog is fed once per period; a step
+// is late when its cycle count passes ApplicationConfig::step_deadline_cycles
+// (the emulated board's: the reference board's period), and late steps
+// count, flag and latch as the tick loop's overruns do.
+//
+// Test hook (ApplicationConfig::step_load, the emulated board only): the
+// test_step_load command makes every step that many instructions longer,
+// inside its timed window, so a late step can be produced on the target
+// (docs/safety.md). Without the hook the command is unknown_command.
 #pragma once
 
 #include <algorithm>
@@ -64,10 +74,21 @@
 #include "hmcl/hal/watchdog.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/io/sensor_sample.hpp"
+#include "hmcl/safety/overrun_watch.hpp"
+#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/telemetry/frames.hpp"
 #include "hmcl/telemetry/stream_decoder.hpp"
 
 namespace hmcl::firmware {
+
+// The emulated board's test hook (see above): spends `instructions` more.
+struct StepLoad {
+  void (*spend)(void* context, std::uint32_t instructions) = nullptr;
+  void* context = nullptr;
+};
+
+// The largest test_step_load a board takes (instructions per step).
+inline constexpr float kMaxStepLoadInstructions = 1.0e6f;
 
 struct ApplicationConfig {
   float control_period_s = 1.0e-3f;
@@ -79,6 +100,8 @@ struct ApplicationConfig {
   std::uint16_t config_status_bits = 0;  // e.g. status_bits::kConfigFallback, sent in every status word
   config::BoardConstraints board_constraints{};  // what an uploaded configuration must agree with
   bool lockstep = false;  // samples arrive as SensorSample frames, one per period (see above)
+  std::uint32_t step_deadline_cycles = 0;  // lockstep: a step past this many cycles is late; 0: never
+  StepLoad step_load{};                    // the test hook; none on a real board
 };
 
 // Fault code of an application locked in the safe state because it has no
@@ -91,7 +114,7 @@ inline constexpr std::uint16_t kWatchdogStartFailedFaultCode = 1u << 14;
 
 struct ApplicationCounters {
   std::uint32_t iterations = 0;
-  std::uint32_t overruns = 0;        // a tick arrived before the iteration finished
+  std::uint32_t overruns = 0;        // a tick arrived before the iteration finished (lockstep: a step past its deadline)
   std::uint32_t missed_ticks = 0;    // ticks that passed with no iteration at all
   std::uint32_t stale_samples = 0;   // no new scan since the previous tick
   std::uint32_t batches_sent = 0;
@@ -194,18 +217,20 @@ class Application {
     if (!fresh) sample.valid_mask = 0;
     if (!fresh) ++counters_.stale_samples;
     const StepOutcome outcome = step(sample);
+    spend_step_load();
     send_period_frames(sample, outcome, hw_.cycles.now() - step_start, nullptr);
     after_period();
 
     handle_received_bytes();
 
     ++counters_.iterations;
-    if (pacing_.on_time(hw_.tick)) {
+    const bool on_time = pacing_.on_time(hw_.tick);
+    if (on_time) {
       hw_.watchdog.feed();
     } else {
-      ++counters_.overruns;
-      sticky_status_ |= telemetry::status_bits::kOverrun;
+      note_overrun();
     }
+    watch_overruns(!on_time);
     return true;
   }
 
@@ -285,10 +310,49 @@ class Application {
     sample.valid_mask = frame.channel_valid_mask;
     ++counters_.samples_received;
     const StepOutcome outcome = step(sample);
-    send_period_frames(sample, outcome, hw_.cycles.now() - step_start, &sequence);
+    spend_step_load();
+    const std::uint32_t step_cycles = hw_.cycles.now() - step_start;
+    // Flagged before the period's frame, so that frame says this step was late.
+    const bool late = config_.step_deadline_cycles != 0 && step_cycles > config_.step_deadline_cycles;
+    if (late) note_overrun();
+    send_period_frames(sample, outcome, step_cycles, &sequence);
     after_period();
     ++counters_.iterations;
-    hw_.watchdog.feed();
+    if (!late) hw_.watchdog.feed();
+    watch_overruns(late);
+  }
+
+  void note_overrun() {
+    ++counters_.overruns;
+    sticky_status_ |= telemetry::status_bits::kOverrun;
+  }
+
+  // After a period: late ones in a row become the controller's fault.
+  void watch_overruns(bool overran) {
+    if (!overrun_watch_.note(overran)) return;
+    if constexpr (LatchesFaults<Ctl>) Ctl::latch_fault(state_, safety::faults::kOverrun);
+  }
+
+  // The test hook's load, inside the step's timed window (a branch where
+  // the board has no hook).
+  [[gnu::always_inline]] void spend_step_load() {
+    if (step_load_instructions_ != 0) config_.step_load.spend(config_.step_load.context, step_load_instructions_);
+  }
+
+  telemetry::CommandAck take_step_load(float instructions) {
+    telemetry::CommandAck ack{};
+    ack.command = telemetry::CommandCode::test_step_load;
+    if (config_.step_load.spend == nullptr) {
+      ack.result = telemetry::CommandResult::unknown_command;
+      return ack;
+    }
+    if (instructions >= 0.0f && instructions <= kMaxStepLoadInstructions) {  // (false for NaN)
+      step_load_instructions_ = static_cast<std::uint32_t>(instructions);
+    } else {
+      ack.result = telemetry::CommandResult::rejected_out_of_range;
+    }
+    ack.value = static_cast<float>(step_load_instructions_);
+    return ack;
   }
 
   // Steps 2-3: the controller, or the lockout, and the valves. Inlined: it
@@ -465,6 +529,8 @@ class Application {
     } else if (command.command == telemetry::CommandCode::save_config) {
       ack.result = save_configuration();
       ack.value = float(counters_.configs_persisted);
+    } else if (command.command == telemetry::CommandCode::test_step_load) {
+      ack = take_step_load(command.value);
     } else {
       const auto reply = Ctl::apply_command(state_, controller_config_, command.command, command.value);
       ack.result = reply.result;
@@ -535,6 +601,8 @@ class Application {
   bool calibration_changed_ = false;  // … and this step changed that (after_period handles it)
 
   TickPacing<Tick> pacing_{};
+  safety::OverrunWatch overrun_watch_{};
+  std::uint32_t step_load_instructions_ = 0;  // test_step_load, in effect
   OutgoingFrames frames_{};
   TelemetryReport telemetry_{};
   [[no_unique_address]] ConfigUploadFor<Ctl> upload_{};

@@ -53,6 +53,13 @@ concept FillsTelemetry = Controller<C> && requires(const typename C::State& stat
   { C::fill_telemetry(state, config, message) } -> std::same_as<void>;
 };
 
+// Optional: a controller that latches a fault the application found (late
+// steps: safety::faults::kOverrun) as its own, until clear_faults.
+template <typename C>
+concept LatchesFaults = Controller<C> && requires(typename C::State& state, std::uint16_t fault_bits) {
+  { C::latch_fault(state, fault_bits) } -> std::same_as<void>;
+};
+
 // Optional: a controller whose configuration is a config blob
 // (config/control_config_blob.hpp) takes new configurations over the link
 // (ConfigChunk frames) while stopped. decode_config() checks the blob and

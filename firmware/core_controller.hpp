@@ -33,6 +33,7 @@ struct CoreController {
                                              float value) {
     return control::apply_command(state, config, code, value);
   }
+  static void latch_fault(State& state, std::uint16_t fault_bits) { control::latch_fault(state, fault_bits); }
   // A calibration has the valves as a run does (and uploads wait for both).
   static bool running(const State& state) { return state.running || state.calibration.active(); }
   static bool take_calibration(State& state, Config& config) { return control::take_calibration(state, config); }
@@ -93,5 +94,6 @@ static_assert(AcceptsConfigBlob<CoreController<float>>);
 static_assert(Calibrates<CoreController<float>>);
 static_assert(!AcceptsConfigBlob<CoreController<double>>);
 static_assert(FillsTelemetry<CoreController<float>>);
+static_assert(LatchesFaults<CoreController<float>>);
 
 }  // namespace hmcl::firmware

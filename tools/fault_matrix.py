@@ -45,7 +45,8 @@ def measure(hmcl_sim, spec, onset_s, duration_s, work):
     path = os.path.join(work, spec["name"])
     with open(path + ".json", "w") as f:
         json.dump(scenario(spec, onset_s, duration_s), f)
-    log = ["--log", path + ".log"] if spec.get("log") else []
+    # A "target": "qemu" row runs on the emulated board (hmcl-sim finds its image).
+    log = ["--target", "qemu"] if spec.get("target") == "qemu" else ["--log", path + ".log"] if spec.get("log") else []
     run = subprocess.run([hmcl_sim, path + ".json", "--csv", path + ".csv", "--summary", path + ".summary.json",
                           "--quiet"] + log, capture_output=True, text=True)
     floods = "floods" in spec  # the bench leaves the model after the latch: exit 3, the CSV kept as .partial
@@ -78,7 +79,7 @@ def measure(hmcl_sim, spec, onset_s, duration_s, work):
         "tracking_rmse_ml": summary["v_lv_tracking_rmse_ml"], "tolerated": spec.get("tolerated", False),
         "duration_s": duration_s, "ended_s": float(rows[-1]["t_s"]) if floods else None,
         "ended_s": float(rows[-1]["t_s"]) if floods else None,
-        "note": spec.get("note", ""),
+        "note": spec.get("note", ""), "on_qemu": spec.get("target") == "qemu",
     }
 
 
@@ -96,6 +97,8 @@ def table(results, onset_s, duration_s):
         event = f"`{r['set']}`" + (f" = {r['value']:g}" if r["value"] is not None else "")
         names = ", ".join(f"`{n}`" for n in fault_names(r["fault_code"])) or (
             f"tolerated (tracking RMSE {r['tracking_rmse_ml']:.2f} ml)" if r["tolerated"] else "not detected")
+        if r["on_qemu"]:
+            event += " (on QEMU)"
         if r["duration_s"] != duration_s:
             event += f" (run to {r['duration_s']:g} s)"
         if r["ended_s"] is not None:

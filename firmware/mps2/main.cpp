@@ -34,6 +34,14 @@ board::LockstepLink g_link;
 board::NoWatchdog g_no_watchdog;
 board::InstructionCounter g_instructions;
 
+// The test hook's load (test_step_load): two instructions an iteration
+// (subs, bne), counted by SysTick like the step's own.
+void spend_instructions(void*, std::uint32_t instructions) {
+  std::uint32_t iterations = instructions / 2u;
+  if (iterations == 0) return;
+  asm volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(iterations) : : "cc");
+}
+
 constexpr fw::ApplicationConfig application_config() {
   fw::ApplicationConfig config{};
   config.control_period_s = board::kControlPeriodS;
@@ -44,6 +52,8 @@ constexpr fw::ApplicationConfig application_config() {
       hmcl::telemetry::make_firmware_version(HMCL_VERSION_MAJOR, HMCL_VERSION_MINOR, HMCL_VERSION_PATCH);
   config.board_constraints = board::kConfigConstraints;
   config.lockstep = true;
+  config.step_deadline_cycles = board::kStepDeadlineInstructions;
+  config.step_load = {spend_instructions, nullptr};
   return config;
 }
 

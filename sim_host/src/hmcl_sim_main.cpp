@@ -569,6 +569,12 @@ int main(int argc, char** argv) {
       input_error("key '" + e.name + ".set' = 'fault.link_garbage_bytes' needs a link to write on: --log (the " +
                   "host core behind the firmware's link) or --target qemu");
     }
+    const bool serial = o.target.kind == hmcl::sim::TargetSpec::Kind::serial;
+    if (e.kind == hmcl::sim::ScenarioEvent::Kind::step_load && (serial || !(o.log || on_target))) {
+      input_error("key '" + e.name + ".set' = 'fault.step_load_instructions' needs a target with the step-load " +
+                  "test hook: --target qemu (the emulated board) or --log (the firmware's application on the host); " +
+                  (serial ? "a real board has none" : "without either there is no application to load"));
+    }
   }
   // A target runs the float core whatever core_scalar says (docs/firmware.md).
   check_target(o);

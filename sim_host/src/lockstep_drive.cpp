@@ -290,8 +290,9 @@ void LockstepDrive::compare_with_mirror(long k, const telemetry::ValveCommand& t
       difference << " g" << v + 1 << " conductance bits " << hex(target_bits) << " vs " << hex(expected_bits) << ";";
     }
   }
-  // The target may also say config_fallback (it runs its built-in default).
-  if ((target.status & ~sb::kConfigFallback) != expected.status) {
+  // The target may also say config_fallback (it runs its built-in default)
+  // and overrun (its step was late: the application's, not the core's).
+  if ((target.status & ~(sb::kConfigFallback | sb::kOverrun)) != expected.status) {
     difference << " status " << hex(target.status) << " vs " << hex(expected.status) << ";";
   }
   if (target.fault_code != expected.fault_code) {
@@ -373,6 +374,10 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
     const bool mirror_was_calibrating = mirror_state_.calibration.active();
     const auto mirror = control::step(mirror_state_, mirror_config_, in);
     compare_with_mirror(k, frame, mirror);
+    // Late steps latch on the target after its frame; the mirror follows.
+    if (mirror_overruns_.note((frame.status & sb::kOverrun) != 0)) {
+      control::latch_fault(mirror_state_, safety::faults::kOverrun);
+    }
     if (mirror_was_calibrating && !mirror_state_.calibration.active()) {
       expected_calibration_ = calibration::report_frame(mirror_state_.calibration.report());
       control::take_calibration(mirror_state_, mirror_config_);
@@ -424,6 +429,11 @@ struct DoubleCoreOfTheScenario : firmware::CoreController<double> {
 };
 static_assert(firmware::AcceptsConfigBlob<DoubleCoreOfTheScenario>);
 
+// The emulated board's deadline (boards/qemu-mps2-an500, kStepDeadlineInstructions:
+// the reference board's 1 ms in its 216 MHz cycles); in process a step costs
+// only its test load, so the load alone decides whether it is late.
+constexpr std::uint32_t kInProcessStepDeadlineCycles = 216'000;
+
 // The board a host simulation is: the scenario's own tick, ADC and valve drive.
 config::BoardConstraints host_board(const control::ControlConfig<float>& c) {
   return {c.control_period_s, c.sensors.full_scale_counts, c.valves[0].full_scale_code,
@@ -453,7 +463,8 @@ class InProcessApplication final : public ByteLink {
 
   InProcessApplication(const typename Ctl::Config& controller_config, const firmware::ApplicationConfig& config,
                        const hal::ValveCodes& safe_codes)
-      : valves_(safe_codes), app_({adc_, valves_, tick_, link_, watchdog_, cycles_}, controller_config, config) {
+      : valves_(safe_codes),
+        app_({adc_, valves_, tick_, link_, watchdog_, cycles_}, controller_config, with_step_load(config, cycles_)) {
     link_.collect_as_stream();
     app_.begin();
   }
@@ -477,6 +488,18 @@ class InProcessApplication final : public ByteLink {
   const App& app() const { return app_; }
 
  private:
+  // The test hook (test_step_load): the load is the step's whole count, the
+  // fake counter's reads cost nothing.
+  static firmware::ApplicationConfig with_step_load(firmware::ApplicationConfig config,
+                                                    hal::host::FakeCycleCounter& cycles) {
+    config.step_load = {[](void* counter, std::uint32_t instructions) {
+                          auto& fake = *static_cast<hal::host::FakeCycleCounter*>(counter);
+                          fake.set(fake.now() + instructions);
+                        },
+                        &cycles};
+    return config;
+  }
+
   hal::host::FakePressureAdc adc_;  // unused in lockstep: the samples come as frames
   hal::host::FakeValveDriver valves_;
   hal::host::FakeControlTick tick_;
@@ -526,6 +549,7 @@ firmware::ApplicationConfig host_application_config(const control::ControlConfig
   c.config_crc = crc;
   c.board_constraints = host_board(blob_config);
   c.lockstep = true;
+  c.step_deadline_cycles = kInProcessStepDeadlineCycles;
   return c;
 }
 

@@ -16,6 +16,8 @@
 #include "hmcl/calibration/calibration_frame.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/control/control_step.hpp"
+#include "hmcl/safety/overrun_watch.hpp"
+#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/sim/output_file.hpp"
 #include "hmcl/sim/run_summary.hpp"
 #include "hmcl/telemetry/frames.hpp"
@@ -282,7 +284,10 @@ class Replayer {
       lockstep_ = (got.status & sb::kLockstep) != 0;
       lockstep_known_ = true;
     }
-    const auto status = static_cast<std::uint16_t>(want.status | (lockstep_ ? sb::kLockstep : 0u));
+    // So does overrun: the target's step was late (its application's, not the core's).
+    const bool late = (got.status & sb::kOverrun) != 0;
+    const auto status =
+        static_cast<std::uint16_t>(want.status | (lockstep_ ? sb::kLockstep : 0u) | (late ? sb::kOverrun : 0u));
     bool matches = sequence == pending_->sequence && got.dac_codes == want.dac_codes && got.status == status &&
                    got.fault_code == want.fault_code;
     for (std::size_t v = 0; v < layout::kGasValveCount; ++v) {
@@ -294,6 +299,8 @@ class Replayer {
     end_row(&got, matches);
     if (!matches) difference(got, sequence, status);
     pending_.reset();
+    // Late steps in a row latched the target's overrun fault after this frame.
+    if (overruns_.note(late)) control::latch_fault(state_, safety::faults::kOverrun);
     bad_frames_at_last_exchange_ = report_.bad_frames;
     if (!matches && options_.check) fail(report_.first_mismatch, ReplayError::Kind::difference);
   }
@@ -386,6 +393,7 @@ class Replayer {
   std::string recent_bad_frame_;  // the first since the last SensorSample or the upload's start
   std::uint64_t bad_frames_at_last_exchange_ = 0;
   std::vector<std::uint32_t> cycles_;
+  safety::OverrunWatch overruns_{};  // the target's late steps, from its frames' overrun bit
   std::optional<Pending> pending_;
 };
 

@@ -501,6 +501,14 @@ RunSummary run_scenario(const Scenario& s, const RunOutputs& outputs, Drive& dri
           csv.abandon();
           throw RunError(e.name + ": fault.link_garbage_bytes needs a drive with a link (hmcl-sim checks before the run)");
         }
+      } else if (e.kind == ScenarioEvent::Kind::step_load) {
+        const auto result = drive.command(telemetry::CommandCode::test_step_load, float(e.value));
+        if (result != telemetry::CommandResult::ok) {
+          csv.abandon();
+          throw RunError(e.name + " (t = " + format_number(e.t_s) + " s): fault.step_load_instructions: the target " +
+                         "refused test_step_load (" + telemetry::to_string(result) +
+                         "): only the emulated board (--target qemu) and the host's application (--log) have the hook");
+        }
       } else {
         const auto code = e.command_code;
         const auto result = drive.command(code, float(e.value));

@@ -51,11 +51,13 @@ constexpr FaultSpec kFaults[] = {
     {"gas_leak_kg_per_pa_s", ScenarioEvent::Kind::gas_leak, 3, 1e-6, " kg/(Pa s)"},
     {"liquid_leak_ml_per_s", ScenarioEvent::Kind::liquid_leak, 3, 100.0, " ml/s"},
     {"link_garbage_bytes", ScenarioEvent::Kind::link_garbage, 0, 100000.0, " bytes"},
+    {"step_load_instructions", ScenarioEvent::Kind::step_load, 0, 1.0e6, " instructions"},
 };
 constexpr const char* kFaultList =
     "fault.sensor_open[0..6], fault.sensor_short[0..6], fault.sensor_stuck[0..6], fault.sensor_noise_mmhg[0..6], "
     "fault.valve_stuck_open[0..6], fault.valve_stuck_closed[0..6], fault.supply_loss, "
-    "fault.gas_leak_kg_per_pa_s[0..2], fault.liquid_leak_ml_per_s[0..2], fault.link_garbage_bytes";
+    "fault.gas_leak_kg_per_pa_s[0..2], fault.liquid_leak_ml_per_s[0..2], fault.link_garbage_bytes, "
+    "fault.step_load_instructions";
 
 }  // namespace
 

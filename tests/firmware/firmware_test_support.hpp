@@ -34,6 +34,7 @@ struct ScriptedController {
   struct State {
     int resets = 0;
     bool running = false;
+    std::uint16_t latched = telemetry::kFaultCodeNone;  // by the application (latch_fault), until clear_faults
   };
   struct Config {
     ControllerScript* script;
@@ -58,15 +59,18 @@ struct ScriptedController {
 
   static Outputs step(State& state, const Config& config, const io::SensorSample& sample) {
     ControllerScript& script = *config.script;
-    if (script.fault_code != telemetry::kFaultCodeNone) state.running = false;  // a fault ends the run
+    if ((script.fault_code | state.latched) != telemetry::kFaultCodeNone) state.running = false;  // a fault ends the run
     ++script.steps;
     script.last_sample = sample;
     if (script.tick_to_fire_during_step != nullptr) script.tick_to_fire_during_step->fire();
     Outputs outputs{};
     outputs.dac_codes = script.codes;
     outputs.conductances.fill(1.0e-8f);
-    outputs.fault_code = script.fault_code;
+    outputs.fault_code = static_cast<std::uint16_t>(script.fault_code | state.latched);
     return outputs;
+  }
+  static void latch_fault(State& state, std::uint16_t fault_bits) {
+    state.latched = static_cast<std::uint16_t>(state.latched | fault_bits);
   }
 
   static Reply apply_command(State& state, const Config& config, telemetry::CommandCode code, float value) {
@@ -75,10 +79,12 @@ struct ScriptedController {
       return {telemetry::CommandResult::rejected_while_faulted, 0.0f};
     if (code == telemetry::CommandCode::start) state.running = true;
     if (code == telemetry::CommandCode::stop) state.running = false;
+    if (code == telemetry::CommandCode::clear_faults) state.latched = telemetry::kFaultCodeNone;
     return {telemetry::CommandResult::ok, value};
   }
 };
 static_assert(Controller<ScriptedController>);
+static_assert(LatchesFaults<ScriptedController>);
 
 
 inline std::vector<std::uint8_t> command_frame(telemetry::CommandCode code, float value = 0.0f,
@@ -88,6 +94,16 @@ inline std::vector<std::uint8_t> command_frame(telemetry::CommandCode code, floa
   command.command = code;
   command.value = value;
   const auto result = telemetry::encode(command, sequence, buffer);
+  return {buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(result.size)};
+}
+
+// A lockstep SensorSample frame, all channels valid.
+inline std::vector<std::uint8_t> sample_frame(std::uint32_t sequence) {
+  std::array<std::uint8_t, telemetry::kMaxFrameSize> buffer{};
+  telemetry::SensorSample sample{};
+  sample.counts = {1000, 1100, 1200, 1300, 1400, 1500, 1600};
+  sample.channel_valid_mask = 0x7F;
+  const auto result = telemetry::encode(sample, sequence, buffer);
   return {buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(result.size)};
 }
 

@@ -33,15 +33,6 @@ std::uint32_t sequence_gaps(const std::vector<telemetry::Message>& messages, boo
   return gaps;
 }
 
-std::vector<std::uint8_t> sample_frame(std::uint32_t sequence) {
-  std::array<std::uint8_t, telemetry::kMaxFrameSize> buffer{};
-  telemetry::SensorSample sample{};
-  sample.counts = {1000, 1100, 1200, 1300, 1400, 1500, 1600};
-  sample.channel_valid_mask = 0x7F;
-  const auto result = telemetry::encode(sample, sequence, buffer);
-  return {buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(result.size)};
-}
-
 std::vector<std::uint8_t> chunk_frame(std::uint16_t offset) {
   std::array<std::uint8_t, telemetry::kMaxFrameSize> buffer{};
   telemetry::ConfigChunk chunk{};

@@ -23,6 +23,7 @@
 #include "firmware_test_support.hpp"
 #include "hmcl/boards/qemu_mps2_an500/board.hpp"
 #include "hmcl/boards/stm32f746g_disco/default_config_blob.hpp"
+#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/sim/link_log.hpp"
 #include "hmcl/sim/lockstep_drive.hpp"
 #include "hmcl/sim/run.hpp"
@@ -303,6 +304,29 @@ TEST(LockstepDrive, LinkGarbageFromAScenarioEventIsDroppedAndChangesNothing) {
   EXPECT_EQ(runs[1].p_lv_max_mmhg, runs[0].p_lv_max_mmhg);
   EXPECT_EQ(runs[1].v_lv_tracking_rmse_ml, runs[0].v_lv_tracking_rmse_ml);
   EXPECT_EQ(runs[1].sv_ml, runs[0].sv_ml);
+}
+
+// fault.step_load_instructions (docs/safety.md): from 1 s the in-process
+// target's test hook makes every step cost the load, against its 216 000-cycle
+// deadline. Past it, each frame says overrun and the third in a row latches
+// `overrun` on the target; the host's mirror follows from the frames, so
+// every frame still equals it. Under it nothing is late.
+TEST(LockstepDrive, LateStepsLatchTheOverrunFaultOnTheTargetAndTheMirrorAlike) {
+  for (const std::uint32_t load : {150'000u, 250'000u}) {
+    SCOPED_TRACE(load);
+    const sim::Scenario scenario = load_named_scenario(
+        "pv", {"duration_s=2", "summary_beats=1", "core_scalar=float",
+               R"(events=[{"t_s": 1, "set": "fault.step_load_instructions", "value": )" + std::to_string(load) + "}]"});
+    sim::LockstepDrive drive(scenario, sim::make_in_process_target(scenario), nullptr, short_timeouts());
+    const sim::RunSummary run = sim::run_scenario(scenario, {std::nullopt, true}, drive);
+    const sim::LockstepReport& report = *drive.target_report();
+    EXPECT_EQ(report.mirror_mismatches, 0) << report.first_mismatch_detail;
+    ASSERT_EQ(report.step_cycles.size(), 2000u);
+    EXPECT_EQ(report.step_cycles[999], 0u);
+    EXPECT_EQ(report.step_cycles[1000], load) << "the load from the event's period on";
+    EXPECT_EQ(run.fault_code, load > qemu_board::kStepDeadlineInstructions ? safety::faults::kOverrun : 0u)
+        << "the in-process target has the emulated board's deadline";
+  }
 }
 
 TEST(LockstepDrive, TheTargetResynchronisesAfterGarbageFromTheHost) {

@@ -187,5 +187,14 @@ foreach(link IN ITEMS semihosting uart)
   endforeach()
 endforeach()
 
+# The fault matrix's rows that are the emulated board's (late steps by its
+# test hook, docs/safety.md): the host's matrix test again, on QEMU, those
+# rows only (tests/sim/test_fault_matrix.cpp, HMCL_FAULT_MATRIX_ON_QEMU).
+add_test(NAME qemu_fault_matrix_rows_of_the_emulated_board
+  COMMAND ${run_test} --qemu ${hmcl_qemu_firmware}
+          -- env HMCL_FAULT_MATRIX_ON_QEMU=1 HMCL_QEMU_IMAGE=${hmcl_qemu_firmware}
+             $<TARGET_FILE:hmcl_sim_tests> --gtest_filter=FaultMatrix.*)
+set_tests_properties(qemu_fault_matrix_rows_of_the_emulated_board PROPERTIES TIMEOUT 600)
+
 get_property(hmcl_qemu_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${hmcl_qemu_tests} PROPERTIES LABELS qemu)

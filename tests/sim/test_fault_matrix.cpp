@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -56,7 +57,19 @@ std::uint16_t fault_bits(const nlohmann::json& names) {
   return bits;
 }
 
+// Rows with "target": "qemu" are the emulated board's (a late step needs its
+// test hook and its instruction count). ctest's qemu label runs this test
+// again with HMCL_FAULT_MATRIX_ON_QEMU set (tests/qemu/CMakeLists.txt): then
+// those rows alone, on QEMU. Without it they run with --log, against the
+// firmware's Application on the host fakes, where a step costs its test load
+// alone; their loads lie well on either side of the deadline on both.
+bool rows_on_qemu() {
+  const char* on_qemu = std::getenv("HMCL_FAULT_MATRIX_ON_QEMU");
+  return on_qemu != nullptr && std::string(on_qemu) == "1";
+}
+
 TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBounds) {
+  const bool on_qemu = rows_on_qemu();
   const auto matrix = read_json(std::string(HMCL_SOURCE_DIR) + "/tests/data/fault_matrix.json");
   const double onset_s = matrix["onset_s"].get<double>();
   const fs::path dir = fs::temp_directory_path() / ("hmcl-fault-matrix-" + std::to_string(::getpid()));
@@ -65,6 +78,9 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
   for (const auto& row : matrix["rows"]) [&] {
     const std::string name = row["name"].get<std::string>();
     SCOPED_TRACE(name);
+    const bool qemu_row = row.value("target", "") == "qemu";
+    ASSERT_TRUE(qemu_row || !row.contains("target")) << "the only target a row may name is qemu";
+    if (on_qemu != qemu_row) return;
     nlohmann::json event = {{"t_s", onset_s}, {"set", row["set"]}};
     if (row.contains("value")) event["value"] = row["value"];
     const nlohmann::json duration = row.contains("duration_s") ? row["duration_s"] : matrix["duration_s"];
@@ -73,7 +89,9 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
                                      {"duration_s", duration},   {"events", {event}}};
     const std::string base = (dir / name).string();
     std::ofstream(base + ".json") << scenario.dump();
-    const std::string log = row.value("log", false) ? " --log " + base + ".log" : "";
+    const std::string log = on_qemu ? " --target qemu"
+                            : row.value("log", false) || qemu_row ? " --log " + base + ".log"
+                                                                  : "";
     const auto run = test::run_tool("hmcl-sim", base + ".json --csv " + base + ".csv --summary " + base +
                                                     ".summary.json --quiet" + log);
     // A row is detected (its bits must latch) or tolerated (nothing may

@@ -20,6 +20,10 @@ enum class CommandCode : std::uint8_t {
   save_config = 10,  // the configuration in effect to the flash slot the next boot reads (the board's, not the core's)
   set_ao_cushion_mmhg = 11,  // the AO cushion's gas to this pressure at its stated liquid (docs/control.md §10)
   set_la_cushion_mmhg = 12,  // the LA cushion's, the same
+  // The emulated board's test hook (docs/safety.md, "Fault matrix"): this many
+  // more instructions in every control step, inside its timed window; 0 ends
+  // it. A board without the hook (the STM32's, the core) answers unknown_command.
+  test_step_load = 13,
 };
 
 enum class CommandResult : std::uint8_t {
@@ -47,6 +51,7 @@ enum class CommandResult : std::uint8_t {
     case CommandCode::save_config: return "save_config";
     case CommandCode::set_ao_cushion_mmhg: return "set_ao_cushion_mmhg";
     case CommandCode::set_la_cushion_mmhg: return "set_la_cushion_mmhg";
+    case CommandCode::test_step_load: return "test_step_load";
   }
   return "unknown command";
 }

@@ -121,6 +121,14 @@ void reconfigure(ControlState<T>& s, const ControlConfig<T>& c) {
   s.calibration_taken = taken;
 }
 
+// A fault found outside the step, by whoever runs it (the firmware's
+// timing: safety::faults::kOverrun): latched as the supervisor's own are, so
+// the next step is in the safe state and only clear_faults clears it.
+template <typename T>
+void latch_fault(ControlState<T>& s, std::uint16_t fault_bits) {
+  s.supervisor.latched = static_cast<std::uint16_t>(s.supervisor.latched | fault_bits);
+}
+
 // After a step: a calibration that has just succeeded becomes the
 // configuration's transducer lines (and the state starts over on them, as
 // after an upload). True when `c` changed: a board stores it as it would an

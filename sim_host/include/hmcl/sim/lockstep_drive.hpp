@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "hmcl/control/control_step.hpp"
+#include "hmcl/safety/overrun_watch.hpp"
 #include "hmcl/sim/drive.hpp"
 #include "hmcl/sim/link_log.hpp"
 #include "hmcl/sim/scenario.hpp"
@@ -122,6 +123,7 @@ class LockstepDrive final : public Drive {
   std::uint16_t blob_crc_ = 0;
   control::ControlConfig<float> mirror_config_{};
   control::ControlState<float> mirror_state_{};
+  safety::OverrunWatch mirror_overruns_{};  // the target's late steps, from its frames' overrun bit
   std::optional<telemetry::CalibrationReport> target_calibration_;    // the last the target sent
   std::optional<telemetry::CalibrationReport> expected_calibration_;  // the mirror's, when it ended
   bool target_was_calibrating_ = false;  // the last ValveCommand's status said calibrating

@@ -96,7 +96,7 @@ struct ScenarioEvent {
     set_resistance, set_sensor_bias, set_sensor_drift, command,
     // Faults (the `fault.` keys, docs/formats.md "Faults"): the bench changes, the controller is not told.
     sensor_open, sensor_short, sensor_stuck, sensor_noise, valve_stuck_open, valve_stuck_closed, supply_loss,
-    gas_leak, liquid_leak, link_garbage,
+    gas_leak, liquid_leak, link_garbage, step_load,
   } kind = Kind::command;
   std::string resistance_key;  // r_ao_dyn_s_cm5, r_sys_dyn_s_cm5 or r_mitral_dyn_s_cm5
   // set_sensor_bias: sensors.bias_mmhg[channel] becomes value; set_sensor_drift:

@@ -45,6 +45,14 @@ inline constexpr float kControlPeriodS = reference_board::kControlPeriodS;
 // What Telemetry would carry is in the ValveCommands and the host's mirror.
 inline constexpr std::uint32_t kTelemetryDivider = 0;
 inline constexpr io::SensorCalibration<float> kDefaultCalibration = reference_board::kDefaultCalibration;
+// A step is late past the reference board's period in its core cycles,
+// counting one cycle per instruction (SysTick counts instructions here):
+// 216 000. The M7 issues up to two instructions a cycle and waits on flash
+// and memory too, so this is the period a step of that many instructions
+// would roughly take there, not an exact bound (docs/safety.md).
+inline constexpr std::uint32_t kStepDeadlineInstructions =
+    static_cast<std::uint32_t>(reference_board::kClockTree.sysclk_hz() / reference_board::kControlTickHz);
+static_assert(kStepDeadlineInstructions == 216'000);
 inline constexpr config::BoardConstraints kConfigConstraints = reference_board::kConfigConstraints;
 // The plant's actuator model reads the codes as the reference board's valve
 // drivers would: all seven normally closed, so the safe state energises the vents.
