@@ -53,14 +53,6 @@ constexpr int kStalledRuns = 3;
 // 1 mmHg·s/ml in dyn·s/cm⁵.
 const double kDynPerMmhgSPerMl = units::pa_s_m3_to_dyn_s_cm5(units::mmhg_to_pa(1.0) / units::ml_to_m3(1.0));
 
-double measured(const RunSummary& r, int m) {
-  switch (m) {
-    case kCo: return r.co_l_min;
-    case kMap: return r.p_ao_mean_mmhg;
-    case kSbp: return r.p_ao_max_mmhg;
-    default: return r.p_ao_min_mmhg;
-  }
-}
 
 double tolerance(int m, double target) {
   return m == kCo ? kFitFlowToleranceRelative * target : kFitPressureToleranceMmhg;
@@ -138,6 +130,10 @@ Eigen::Matrix4d physics_jacobian(const Scenario& s, const RunSummary& r) {
   return j;
 }
 
+}  // namespace
+
+const char* fit_quantity_name(FitQuantity q) { return kQuantityNames[static_cast<int>(q)]; }
+
 std::string targets_text(const FitTargets& t) {
   std::string text;
   for (int q = 0; q < kFitQuantityCount; ++q) {
@@ -150,10 +146,6 @@ std::string targets_text(const FitTargets& t) {
   }
   return text;
 }
-
-}  // namespace
-
-const char* fit_quantity_name(FitQuantity q) { return kQuantityNames[static_cast<int>(q)]; }
 
 FitTargets parse_fit_targets(const std::string& text) {
   auto fail = [](const std::string& why) -> void { throw std::invalid_argument("--fit: " + why); };
@@ -201,6 +193,18 @@ FitTargets parse_fit_targets(const std::string& text) {
   if (map && sbp && !(*map < *sbp)) fail("map_mmhg must be below sbp_mmhg");
   if (map && dbp && !(*map > *dbp)) fail("map_mmhg must be above dbp_mmhg");
   return t;
+}
+
+double achieved(const RunSummary& r, FitQuantity q) {
+  switch (q) {
+    case FitQuantity::heart_rate_bpm: return r.hr_bpm;
+    case FitQuantity::co_l_min: return r.co_l_min;
+    case FitQuantity::map_mmhg: return r.p_ao_mean_mmhg;
+    case FitQuantity::sbp_mmhg: return r.p_ao_max_mmhg;
+    case FitQuantity::dbp_mmhg: return r.p_ao_min_mmhg;
+    case FitQuantity::systolic_fraction: return r.systolic_fraction;
+  }
+  return 0.0;
 }
 
 std::string describe_trial(const FitTrial& t) {
@@ -298,7 +302,10 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
   };
   auto residual = [&](const RunSummary& r) {
     FitVector e(n);
-    for (int i = 0; i < n; ++i) e[i] = measured(r, figures[i]) - *targets[kMeasuredQuantity[figures[i]]];
+    for (int i = 0; i < n; ++i) {
+      const FitQuantity q = kMeasuredQuantity[figures[i]];
+      e[i] = achieved(r, q) - *targets[q];
+    }
     return e;
   };
   auto met = [&](const FitVector& e) {
@@ -315,10 +322,11 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
   auto unmet = [&](const RunSummary& r) {
     std::string text;
     for (int i = 0; i < n; ++i) {
-      const double target = *targets[kMeasuredQuantity[figures[i]]], got = measured(r, figures[i]);
+      const FitQuantity q = kMeasuredQuantity[figures[i]];
+      const double target = *targets[q], got = achieved(r, q);
       if (std::abs(got - target) <= tolerance(figures[i], target)) continue;
-      text += (text.empty() ? "" : ", ") + std::string(kQuantityNames[static_cast<int>(kMeasuredQuantity[figures[i]])]) +
-              "=" + format_number(target) + " (got " + number(got, figures[i] == kCo ? 3 : 1) + ")";
+      text += (text.empty() ? "" : ", ") + std::string(fit_quantity_name(q)) + "=" + format_number(target) +
+              " (got " + number(got, figures[i] == kCo ? 3 : 1) + ")";
     }
     return text;
   };
@@ -431,6 +439,11 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
                           "r_sys_dyn_s_cm5", "initial.ao_gas_mmhg", "initial.la_gas_mmhg", "initial.ao_liquid_ml",
                           "initial.la_liquid_ml"}) {
     at_path(file, key) = at_path(doc, key);
+  }
+  // What it was fitted for, in place of any the start had.
+  file.erase("targets");
+  for (int q = 0; q < kFitQuantityCount; ++q) {
+    if (targets.value[q]) file["targets"][kQuantityNames[q]] = *targets.value[q];
   }
   outcome.scenario_file = std::move(file);
   return finish("");

@@ -31,6 +31,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -351,6 +352,18 @@ void print_summary(const hmcl::sim::Scenario& s, const hmcl::sim::RunSummary& r)
     std::printf("  authority limit: %s %.0f %% of the summary beats — %s\n", limit->name, 100.0 * limit->fraction,
                 limit->hint);
   }
+  if (s.targets.any() && r.beats > 0) {
+    std::string line;  // "co_l_min 5 (5.000), map_mmhg 100 (99.96)"
+    for (int q = 0; q < hmcl::sim::kFitQuantityCount; ++q) {
+      const auto quantity = static_cast<hmcl::sim::FitQuantity>(q);
+      if (!s.targets[quantity]) continue;
+      char cell[96];
+      std::snprintf(cell, sizeof cell, "%s%s %g (%.4g)", line.empty() ? "" : ", ",
+                    hmcl::sim::fit_quantity_name(quantity), *s.targets[quantity], hmcl::sim::achieved(r, quantity));
+      line += cell;
+    }
+    std::printf("  targets (this run in brackets): %s\n", line.c_str());
+  }
   if (std::isfinite(r.v_lv_tracking_rmse_ml)) {
     std::printf("  V_LV tracking RMSE %.3f ml   estimate RMSE %.3f ml (raw head difference %.1f ml)\n",
                 r.v_lv_tracking_rmse_ml, r.v_lv_estimate_rmse_ml, r.v_lv_head_difference_rmse_ml);
@@ -579,16 +592,17 @@ int main(int argc, char** argv) {
   // A target runs the float core whatever core_scalar says (docs/firmware.md).
   check_target(o);
 
-  // The plot needs a CSV; without --csv one is written to a scratch folder.
+  // The plot needs a CSV; without --csv one is written to a scratch folder,
+  // as are the scenario's targets for the plot to mark.
   std::optional<std::string> csv = o.csv;
   std::optional<ScratchFolder> scratch;
-  if (o.plot && !csv) {
+  if (o.plot && (!csv || scenario.targets.any())) {
     scratch.emplace();
     if (!scratch->problem().empty()) {
       std::cerr << "hmcl-sim: error: no scratch folder for the plot's CSV: " << scratch->problem() << "\n";
       return kExitRun;
     }
-    csv = scratch->path() + "/run.csv";
+    if (!csv) csv = scratch->path() + "/run.csv";
   }
 
   hmcl::sim::RunSummary summary;
@@ -653,6 +667,17 @@ int main(int argc, char** argv) {
     std::vector<std::string> command{python_interpreter(), HMCL_TOOLS_DIR "/plot_run.py", "--csv=" + *csv,
                                      "--out=" + *o.plot, "--title=" + scenario.name};
     if (o.quiet) command.push_back("--quiet");
+    if (o.summary) command.push_back("--summary=" + *o.summary);
+    if (scenario.targets.any()) {
+      const std::string targets_path = scratch->path() + "/targets.json";
+      nlohmann::json targets;
+      for (int q = 0; q < hmcl::sim::kFitQuantityCount; ++q) {
+        const auto& value = scenario.targets.value[q];
+        if (value) targets[hmcl::sim::fit_quantity_name(static_cast<hmcl::sim::FitQuantity>(q))] = *value;
+      }
+      std::ofstream(targets_path) << targets.dump();
+      command.push_back("--targets=" + targets_path);
+    }
     std::fflush(stdout);  // our lines before the plot's
     if (run_program(command) != 0) {
       std::string shown;

@@ -117,9 +117,16 @@ TEST(FitCli, ReachesNormotensiveFromPvAndItsFileReproducesIt) {
   EXPECT_EQ(file["duration_s"], 10.0);
   // 35 % of a 70 bpm beat: ejection_s_per_sqrt_s · √T = 0.35·T.
   EXPECT_NEAR(file["reference"]["ejection_s_per_sqrt_s"].get<double>(), 0.35 * std::sqrt(60.0 / 70.0), 1e-5);
+  // What it was fitted for, and nothing else, in the file's targets.
+  const nlohmann::json expected_targets = {
+      {"heart_rate_bpm", 70.0}, {"co_l_min", 5.0}, {"map_mmhg", 100.0}, {"systolic_fraction", 0.35}};
+  EXPECT_EQ(file["targets"], expected_targets);
 
-  const auto rerun = run(out + " --quiet --summary " + dir.file("out-summary.json"));
+  const auto rerun = run(out + " --summary " + dir.file("out-summary.json"));
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
+  EXPECT_NE(rerun.output.find("targets (this run in brackets): heart_rate_bpm 70 (70), co_l_min 5 (5"),
+            std::string::npos)
+      << "the console compares the run with the file's targets:\n" << rerun.output;
   const nlohmann::json s = read_json(dir.file("out-summary.json"));
   EXPECT_NEAR(s["p_ao_mean_mmhg"].get<double>(), 100.0, 2.0);
   EXPECT_NEAR(s["co_l_min"].get<double>(), 5.0, 0.02 * 5.0);

@@ -12,26 +12,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hmcl/sim/hemodynamic_targets.hpp"
 #include "hmcl/sim/run_summary.hpp"
 #include "hmcl/sim/scenario.hpp"
 
 namespace hmcl::sim {
-
-enum class FitQuantity { heart_rate_bpm, co_l_min, map_mmhg, sbp_mmhg, dbp_mmhg, systolic_fraction };
-inline constexpr int kFitQuantityCount = 6;
-
-// The name --fit and messages use ("map_mmhg").
-const char* fit_quantity_name(FitQuantity q);
-
-struct FitTargets {
-  std::array<std::optional<double>, kFitQuantityCount> value;
-  const std::optional<double>& operator[](FitQuantity q) const { return value[static_cast<int>(q)]; }
-};
-
-// "heart_rate_bpm=70,co_l_min=5": throws std::invalid_argument naming the
-// part that is wrong (an unknown name, a malformed number, a target twice,
-// a value out of its range, SBP not above DBP, MAP not between them).
-FitTargets parse_fit_targets(const std::string& text);
 
 // One closed-loop run of the fit: the settings it ran and what it measured.
 struct FitTrial {
@@ -64,6 +49,10 @@ inline constexpr double kFitFlowToleranceRelative = 0.005;
 // description says it was fitted from `start_label` ("scenario 'pv'").
 FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const std::string& output_name,
                         const std::string& start_label, const std::function<void(const std::string&)>& progress);
+
+// What a run gave of a target's quantity (the summary's systolic_fraction:
+// the aortic valve's open time over the beat).
+double achieved(const RunSummary& run, FitQuantity q);
 
 // The text of the trial line `progress` gets ("fit run 2: …").
 std::string describe_trial(const FitTrial& trial);

@@ -17,6 +17,7 @@
 #include "hmcl/control/control_config.hpp"
 #include "hmcl/model/bench_model.hpp"
 #include "hmcl/sim/bench_plant.hpp"
+#include "hmcl/sim/hemodynamic_targets.hpp"
 
 namespace hmcl::sim {
 
@@ -140,6 +141,9 @@ struct Scenario {
   control::ControlConfig<double> tuning;
   std::vector<double> sweep_heart_rates_bpm;
   std::vector<ScenarioEvent> events;  // in time order
+  // What the scenario was made for (`targets`, 0: none; the fit writes the
+  // ones it met): only compared and plotted, they set nothing.
+  FitTargets targets;
   nlohmann::json document;  // the merged, validated document
 
   model::BenchState<double> initial_state() const;
