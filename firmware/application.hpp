@@ -5,7 +5,8 @@
 //   1. take the latest complete ADC scan (stale: all channels marked invalid)
 //   2. controller step
 //   3. write the valves - the controller's codes only while started and not
-//      faulted, otherwise the board's safe state
+//      faulted, otherwise the board's safe state (with the vents the
+//      controller holds shut, controller.hpp HoldsVents)
 //   4. queue this tick's frames (ValveCommand every tick, Telemetry every
 //      telemetry_divider ticks, plus pending Hello / FaultRecord / acks) as
 //      one batch; never waits: a busy link drops the batch and counts it
@@ -64,6 +65,7 @@
 #include "hmcl/hal/watchdog.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/io/sensor_sample.hpp"
+#include "hmcl/model/bench_topology.hpp"
 #include "hmcl/telemetry/frames.hpp"
 #include "hmcl/telemetry/stream_decoder.hpp"
 
@@ -227,6 +229,7 @@ class Application {
   // What one iteration did to the valves, whoever decided it.
   struct StepOutcome {
     ControllerOutputs outputs{};  // the controller's, or the lockout's (no codes)
+    hal::ValveCodes written{};    // what the valves were given
     bool drive = false;           // the controller's codes went to the valves
   };
 
@@ -242,7 +245,7 @@ class Application {
 
     telemetry::ValveCommand valve_frame{};
     const ControllerOutputs& outputs = outcome.outputs;
-    valve_frame.dac_codes = outcome.drive ? outputs.dac_codes : hw_.valves.safe_codes();
+    valve_frame.dac_codes = outcome.written;
     // The conductances describe the codes sent: the controller's whenever the
     // valves got its codes (always while it drives; in the safe state when
     // its safe codes are the board's, as the core's are), otherwise unknown (0).
@@ -306,8 +309,9 @@ class Application {
     outcome.drive = Ctl::running(state_) && !controller_wants_safe_state;
     if (outcome.drive) {
       hw_.valves.write(outputs.dac_codes);
+      outcome.written = outputs.dac_codes;
     } else {
-      hw_.valves.enter_safe_state();
+      outcome.written = enter_safe_state_holding(held_vents(outputs));
     }
     last_fault_code_ = outputs.fault_code;
     if constexpr (Calibrates<Ctl>) {
@@ -337,9 +341,37 @@ class Application {
     }
   }
 
+  static std::uint8_t held_vents(const ControllerOutputs& outputs) {
+    if constexpr (HoldsVents<Ctl>) {
+      return outputs.held_vents;
+    } else {
+      return 0;
+    }
+  }
+
+  // The board's safe state, but the vents in `held` (bit v: valve v) at
+  // code 0, no current: shut on the board's normally-closed vents (and a
+  // normally-open vent's safe code already). Only vents' bits count and a
+  // code only falls to 0, so nothing the board's safe state shuts is opened.
+  // Nothing held: the board's own safe state, as the lockout's.
+  [[gnu::noinline]] hal::ValveCodes enter_safe_state_holding(std::uint8_t held) {
+    hal::ValveCodes codes = hw_.valves.safe_codes();
+    const std::uint32_t shut = held & model::kVentMask;
+    if (shut == 0) {
+      hw_.valves.enter_safe_state();
+      return codes;
+    }
+    for (std::size_t v = 0; v < codes.size(); ++v) {
+      if ((shut >> v) & 1u) codes[v] = 0;
+    }
+    hw_.valves.write(codes);
+    return codes;
+  }
+
   [[gnu::always_inline]] StepOutcome locked_step() {
     hw_.valves.enter_safe_state();
     StepOutcome outcome{};
+    outcome.written = hw_.valves.safe_codes();
     outcome.outputs.status = telemetry::status_bits::kFaultLatched;
     outcome.outputs.fault_code = lockout_fault_code_;
     last_fault_code_ = lockout_fault_code_;

@@ -45,6 +45,17 @@ concept Controller = requires(typename C::State& state, const typename C::State&
   { C::running(const_state) } -> std::same_as<bool>;
 };
 
+// Optional: a controller whose safe state holds some vents shut (the core's
+// ordered venting, docs/control.md §7): bit v of its outputs' held_vents is
+// valve v. While it does not drive, the application writes the board's safe
+// codes with those vents shut (application.hpp); a controller without it
+// gets the board's safe state as it is.
+template <typename C>
+concept HoldsVents = Controller<C> && requires(typename C::State& state, const typename C::Config& config,
+                                               const io::SensorSample& sample) {
+  { C::step(state, config, sample).held_vents } -> std::convertible_to<std::uint8_t>;
+};
+
 // Optional: a controller that knows estimates (V_LV, V_ref, capacitance...)
 // fills them into the decimated Telemetry message.
 template <typename C>

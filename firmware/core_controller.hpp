@@ -93,5 +93,6 @@ static_assert(AcceptsConfigBlob<CoreController<float>>);
 static_assert(Calibrates<CoreController<float>>);
 static_assert(!AcceptsConfigBlob<CoreController<double>>);
 static_assert(FillsTelemetry<CoreController<float>>);
+static_assert(HoldsVents<CoreController<float>> && HoldsVents<CoreController<double>>);
 
 }  // namespace hmcl::firmware

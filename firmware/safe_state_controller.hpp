@@ -54,6 +54,6 @@ struct SafeStateController {
   }
 };
 
-static_assert(Controller<SafeStateController>);
+static_assert(Controller<SafeStateController> && !HoldsVents<SafeStateController>);
 
 }  // namespace hmcl::firmware

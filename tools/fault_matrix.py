@@ -48,19 +48,12 @@ def measure(hmcl_sim, spec, onset_s, duration_s, work):
     log = ["--log", path + ".log"] if spec.get("log") else []
     run = subprocess.run([hmcl_sim, path + ".json", "--csv", path + ".csv", "--summary", path + ".summary.json",
                           "--quiet"] + log, capture_output=True, text=True)
-    floods = "floods" in spec  # the bench leaves the model after the latch: exit 3, the CSV kept as .partial
-    if run.returncode not in ((3,) if floods else (0, 5)):  # 5: a fault latched (docs/formats.md, exit codes)
+    if run.returncode not in (0, 5):  # 5: a fault latched (docs/formats.md, exit codes)
         sys.exit(f"fault_matrix: {spec['name']}: hmcl-sim exited {run.returncode}: {run.stderr.strip()}")
-    with open(path + (".csv.partial" if floods else ".csv")) as f:
+    with open(path + ".csv") as f:
         rows = list(csv.DictReader(f))
-    if floods:
-        running = [float(r["v_lv_ml"]) for r in rows if int(r["status"]) & 1]
-        summary = {"fault_code": max(int(r["fault_code"]) for r in rows), "v_lv_min_under_control_ml": min(running),
-                   "v_lv_max_under_control_ml": max(running), "v_lv_tracking_rmse_ml": float("nan"),
-                   "control_period_s": float(rows[1]["t_s"]) - float(rows[0]["t_s"])}
-    else:
-        with open(path + ".summary.json") as f:
-            summary = json.load(f)
+    with open(path + ".summary.json") as f:
+        summary = json.load(f)
     period_s = summary["control_period_s"]
     after = [r for r in rows if float(r["t_s"]) >= onset_s - 0.5 * period_s]
     detected = next((r for r in after if int(r["fault_code"]) != 0), None)
@@ -73,11 +66,10 @@ def measure(hmcl_sim, spec, onset_s, duration_s, work):
         "period_s": period_s,
         "p_lv_peak_mmhg": max(float(r["p_lv_mmhg"]) for r in after),
         "p1_peak_mmhg": max(float(r["p1_mmhg"]) for r in after),
-        "v_lv_min_ml": summary["v_lv_min_under_control_ml"],
-        "v_lv_max_ml": summary["v_lv_max_under_control_ml"],
+        "v_lv_min_ml": min(float(r["v_lv_ml"]) for r in after),
+        "v_lv_max_ml": max(float(r["v_lv_ml"]) for r in after),
         "tracking_rmse_ml": summary["v_lv_tracking_rmse_ml"], "tolerated": spec.get("tolerated", False),
-        "duration_s": duration_s, "ended_s": float(rows[-1]["t_s"]) if floods else None,
-        "ended_s": float(rows[-1]["t_s"]) if floods else None,
+        "duration_s": duration_s,
         "note": spec.get("note", ""),
     }
 
@@ -88,9 +80,9 @@ def ms(seconds):
 
 def table(results, onset_s, duration_s):
     lines = [f"Each row: the pv scenario, the fault from t = {onset_s:g} s to the end ({duration_s:g} s); times after "
-             "the onset (the period that applied the event); peaks over the same span; V_LV the true volume while the "
-             "valves were under control (the summary's `v_lv_min/max_under_control_ml`).", "",
-             "| fault (event) | detected as | detected after | safe state after | peak P_LV | peak P1 | true V_LV under control | note |",
+             "the onset (the period that applied the event); peaks and the true V_LV's range over the same span, under "
+             "control and in the safe state.", "",
+             "| fault (event) | detected as | detected after | safe state after | peak P_LV | peak P1 | true V_LV | note |",
              "|---|---|---|---|---|---|---|---|"]
     for r in results:
         event = f"`{r['set']}`" + (f" = {r['value']:g}" if r["value"] is not None else "")
@@ -98,8 +90,6 @@ def table(results, onset_s, duration_s):
             f"tolerated (tracking RMSE {r['tracking_rmse_ml']:.2f} ml)" if r["tolerated"] else "not detected")
         if r["duration_s"] != duration_s:
             event += f" (run to {r['duration_s']:g} s)"
-        if r["ended_s"] is not None:
-            event += f" (the run ended at {r['ended_s']:g} s: the bench left the model)"
         lines.append(f"| {event} | {names} | {ms(r['detected_s'])} | {ms(r['safe_s'])} | "
                      f"{r['p_lv_peak_mmhg']:.1f} mmHg | {r['p1_peak_mmhg']:.1f} mmHg | "
                      f"{r['v_lv_min_ml']:.1f} … {r['v_lv_max_ml']:.1f} ml | {r['note']} |")

@@ -18,6 +18,17 @@ TEST(BenchTopology, ValveRolesAreFigure1s) {
   EXPECT_EQ(kGasValveLinks[kAoInletValve].to, GasNode::ao_cushion);
 }
 
+// What the safe state's ordered venting reads (safety::held_vents): the
+// paths LA → LV (mitral) and LV → AO (aortic) one way, AO ↔ LA (R_sys) both.
+TEST(BenchTopology, EachTankTakesLiquidFromTheTanksItsPathsJoinItTo) {
+  EXPECT_EQ(kLiquidSources[kLvTank], 1u << kLaTank);
+  EXPECT_EQ(kLiquidSources[kAoTank], (1u << kLvTank) | (1u << kLaTank));
+  EXPECT_EQ(kLiquidSources[kLaTank], 1u << kAoTank);
+  EXPECT_EQ(vented_tank(kLvVentValve), kLvTank);
+  EXPECT_EQ(vented_tank(kAoVentValve), kAoTank);
+  EXPECT_EQ(vented_tank(kLaVentValve), kLaTank);
+}
+
 TEST(BenchTopology, TankOneFeedsEveryInletAsCorrectedEq12Says) {
   ASSERT_EQ(kBalanceTankDraw.count, 3);
   EXPECT_EQ(kBalanceTankDraw.valves[0], kLvInletValve);

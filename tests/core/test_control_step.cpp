@@ -29,14 +29,20 @@ struct Bench {
   }
 };
 
+// Inlets shut; every vent open but those the ordered venting holds, shut.
 void expect_safe(const control::ValveOutputs<float>& out) {
   EXPECT_TRUE(out.status & sb::kSafeState);
   EXPECT_FALSE(out.status & sb::kRunning);
   for (int v : {model::kSupplyValve, model::kLvInletValve, model::kLaInletValve, model::kAoInletValve}) {
     EXPECT_EQ(out.dac_codes[v], 0) << "inlet " << v << " must be shut";
+    EXPECT_FALSE((out.held_vents >> v) & 1u) << "only vents are held";
   }
   for (int v : {model::kLvVentValve, model::kLaVentValve, model::kAoVentValve}) {
-    EXPECT_EQ(out.dac_codes[v], 4095) << "vent " << v << " must be open";
+    const bool held = (out.held_vents >> v) & 1u;
+    EXPECT_EQ(out.dac_codes[v], held ? 0 : 4095) << "vent " << v << (held ? " held shut" : " open");
+    if (held) {
+      EXPECT_EQ(out.conductances[v], 0.0f);
+    }
   }
 }
 
@@ -49,6 +55,34 @@ TEST(ControlStep, ValvesStaySafeFromResetUntilStart) {
   EXPECT_FALSE(out.status & sb::kSafeState);
   EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::stop, 0.0f).result, CommandResult::ok);
   expect_safe(b.step());
+}
+
+// Before start, the test bench's AO cushion (70 mmHg) is above the LA and
+// the LA above the LV: the safe state vents the AO and holds the LA's and
+// the LV's vents (docs/control.md §7), at the measured bottom pressures.
+TEST(ControlStep, TheSafeStateHoldsTheVentsOfTanksThatWouldTakeLiquid) {
+  Bench b;
+  const auto sample = test::sample_of(b.config, b.x);
+  auto out = b.step_with(sample);
+  expect_safe(out);
+  EXPECT_EQ(out.held_vents, (1u << model::kLvVentValve) | (1u << model::kLaVentValve));
+  EXPECT_EQ(b.state.applied[model::kLvVentValve], 0.0f) << "the estimator predicts with the vent shut";
+  EXPECT_EQ(b.state.applied[model::kLaVentValve], 0.0f);
+  EXPECT_GT(b.state.applied[model::kAoVentValve], 0.0f);
+  // P_LA not read this step: nothing holds the LV's vent any more.
+  auto without_la = sample;
+  without_la.valid_mask = layout::kAllChannelsMask & ~(1u << model::kLaPressure);
+  out = b.step_with(without_la);
+  expect_safe(out);
+  EXPECT_EQ(out.held_vents, 0u);
+  // Latched and stopped, the same rule.
+  control::apply_command(b.state, b.config, CommandCode::start, 0.0f);
+  auto over = test::sample_of(b.config, b.x);
+  over.counts[model::kAoPressure] = b.config.sensors.counts(model::kAoPressure, float(units::mmhg_to_pa(260.0)));
+  out = b.step_with(over);
+  ASSERT_TRUE(out.fault_code & safety::faults::kOverpressure);
+  expect_safe(out);
+  EXPECT_EQ(out.held_vents, (1u << model::kLvVentValve) | (1u << model::kLaVentValve));
 }
 
 TEST(ControlStep, StartNeedsAnInitialisedEstimator) {

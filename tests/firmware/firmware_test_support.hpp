@@ -25,6 +25,7 @@ struct ControllerScript {
   hal::host::FakeControlTick* tick_to_fire_during_step = nullptr;  // simulates a step that overruns
   bool reject_start = false;
   std::uint16_t fault_code = telemetry::kFaultCodeNone;
+  std::uint8_t held_vents = 0;  // what the controller's safe state holds shut (bit v: valve v)
   int steps = 0;
   io::SensorSample last_sample{};
   std::vector<telemetry::CommandCode> commands;
@@ -50,6 +51,7 @@ struct ScriptedController {
     std::array<float, layout::kGasValveCount> conductances{};
     std::uint16_t status = 0;
     std::uint16_t fault_code = telemetry::kFaultCodeNone;
+    std::uint8_t held_vents = 0;
   };
   struct Reply {
     telemetry::CommandResult result = telemetry::CommandResult::ok;
@@ -66,6 +68,7 @@ struct ScriptedController {
     outputs.dac_codes = script.codes;
     outputs.conductances.fill(1.0e-8f);
     outputs.fault_code = script.fault_code;
+    outputs.held_vents = script.held_vents;
     return outputs;
   }
 
@@ -78,7 +81,7 @@ struct ScriptedController {
     return {telemetry::CommandResult::ok, value};
   }
 };
-static_assert(Controller<ScriptedController>);
+static_assert(Controller<ScriptedController> && HoldsVents<ScriptedController>);
 
 
 inline std::vector<std::uint8_t> command_frame(telemetry::CommandCode code, float value = 0.0f,

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "firmware/core_controller.hpp"
+#include "firmware/safe_state_controller.hpp"
 #include "firmware_test_support.hpp"
 
 namespace hmcl::firmware::testing {
@@ -89,6 +90,72 @@ TEST(Application, ControllerFaultEndsTheRun) {
   rig.script.fault_code = telemetry::kFaultCodeNone;
   rig.period();
   EXPECT_EQ(rig.valves.applied(), kSafe) << "a cleared fault does not restart the valves by itself";
+}
+
+// The vents a controller's safe state holds are written shut (code 0, no
+// current: these vents are normally closed); every other code is the
+// board's, so no bit can open anything the board's safe state shuts, and
+// the ValveCommand says what was written. Driving, or locked out, the bits
+// count for nothing.
+TEST(Application, HeldVentsAreWrittenShutAndNothingElseDiffersFromTheSafeCodes) {
+  Rig rig;
+  const auto safe_with_shut = [](std::initializer_list<int> shut) {
+    hal::ValveCodes codes = kSafe;
+    for (int v : shut) codes[static_cast<std::size_t>(v)] = 0;
+    return codes;
+  };
+  rig.script.held_vents = 1u << layout::kLaVentValve;
+  rig.period();
+  EXPECT_EQ(rig.valves.applied(), safe_with_shut({layout::kLaVentValve}));
+  rig.script.held_vents = 0xFF;  // every bit: the inlets' and the supply's count for nothing
+  rig.period();
+  const auto all_vents_shut = safe_with_shut({layout::kLvVentValve, layout::kLaVentValve, layout::kAoVentValve});
+  EXPECT_EQ(rig.valves.applied(), all_vents_shut);
+  const int entries = rig.valves.safe_state_entries();
+  rig.script.held_vents = 0;
+  rig.period();
+  EXPECT_EQ(rig.valves.applied(), kSafe);
+  EXPECT_EQ(rig.valves.safe_state_entries(), entries + 1) << "nothing held: the board's own safe state";
+  auto frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_EQ(frames[0].dac_codes, safe_with_shut({layout::kLaVentValve}));
+  EXPECT_EQ(frames[1].dac_codes, all_vents_shut);
+  EXPECT_EQ(frames[2].dac_codes, kSafe);
+  for (const auto& frame : frames) {
+    EXPECT_NE(frame.status & status::kSafeState, 0);
+    EXPECT_EQ(frame.conductance, (std::array<float, layout::kGasValveCount>{})) << "not the controller's codes";
+  }
+
+  rig.script.held_vents = 0xFF;
+  rig.send(CommandCode::start);
+  rig.period();
+  rig.period();
+  EXPECT_EQ(rig.valves.applied(), rig.script.codes) << "driving, the controller's codes";
+  rig.script.fault_code = 42;
+  rig.period();
+  EXPECT_EQ(rig.valves.applied(), all_vents_shut) << "a fault's safe state holds them too";
+  rig.app.lock_in_safe_state(kNoValidConfigFaultCode);
+  rig.period();
+  EXPECT_EQ(rig.valves.applied(), kSafe) << "locked out: the board's fixed safe state";
+  frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
+  EXPECT_EQ(frames.back().dac_codes, kSafe);
+}
+
+// A controller that reports no held vents (the bring-up one) gets the
+// board's safe state as it is, started or not.
+TEST(Application, AControllerWithoutHeldVentsGetsTheBoardsSafeState) {
+  Fakes<SafeStateController> fakes;
+  Fakes<SafeStateController>::App app{fakes.hardware(), SafeStateController::Config{kSafe}, rig_config(1000)};
+  app.begin();
+  fakes.link.inject(command_frame(CommandCode::start));
+  for (int i = 0; i < 3; ++i) {
+    fakes.adc.publish({1000, 1100, 1200, 1300, 1400, 1500, 1600});
+    fakes.tick.fire();
+    ASSERT_TRUE(app.poll());
+  }
+  EXPECT_TRUE(app.running());
+  EXPECT_EQ(fakes.valves.safe_state_entries(), 4) << "begin() and every period";
+  for (const auto& written : fakes.valves.history()) EXPECT_EQ(written, kSafe);
 }
 
 TEST(Application, WatchdogIsFedOncePerOnTimeIteration) {

@@ -188,6 +188,29 @@ TEST(ConfigBoot, DefaultConfigurationStartsAndDrivesTheValves) {
   EXPECT_NE(rig.valves.applied(), board::kSafeValveCodes) << "the controller's codes reach the valves";
 }
 
+// At the pv scenario's initial pressures the AO is above the LA and the LA
+// above the LV, every cushion above atmospheric, so the core's safe state
+// holds the LA's and the LV's vents (docs/control.md §7): the valves get the
+// board's safe codes with those two shut, and the ValveCommand the core's
+// conductances, its codes being the ones written.
+TEST(ConfigBoot, TheCoresHeldVentsReachTheValvesAndTheValveCommand) {
+  CoreRig rig;
+  // Gauge mmHg P1 160, LV gas 8, LV 12.3, AO gas 70, AO 74.4, LA gas 18, LA 21.7
+  // on the board's line (−20 mmHg at code 0, 320 mmHg over 4095 codes).
+  rig.period({2303, 358, 413, 1152, 1208, 486, 534});
+  hal::ValveCodes expected = board::kSafeValveCodes;
+  expected[layout::kLvVentValve] = 0;
+  expected[layout::kLaVentValve] = 0;
+  EXPECT_EQ(rig.valves.applied(), expected);
+  const auto frames = messages_of<telemetry::ValveCommand>(rig.take_sent());
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].dac_codes, expected);
+  EXPECT_NE(frames[0].status & status::kSafeState, 0);
+  EXPECT_EQ(frames[0].conductance[layout::kLvVentValve], 0.0f);
+  EXPECT_EQ(frames[0].conductance[layout::kLaVentValve], 0.0f);
+  EXPECT_GT(frames[0].conductance[layout::kAoVentValve], 0.0f) << "the core's, for the code it chose";
+}
+
 TEST(ConfigBoot, TelemetryCarriesTheCoreControllersEstimates) {
   CoreRig rig;
   for (int i = 0; i < 10; ++i) rig.period();

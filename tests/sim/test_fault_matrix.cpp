@@ -29,7 +29,8 @@ namespace fs = std::filesystem;
 // (250 mmHg) and the true P1 at most Tank 1's (280 mmHg), each + 10 mmHg: the
 // supervisor latches on the measured pressures, so the truth may pass the
 // limit by the sensor's error and the rise during the latching period; the
-// true V_LV while under control within the bench's [10, 280] ml.
+// true V_LV within the bench's [10, 280] ml for the whole run, in the safe
+// state too.
 constexpr long kMaxPeriodsToSafeState = 10;
 constexpr double kPressureMarginMmhg = 10.0;
 constexpr double kMaxPlvMmhg = 250.0 + kPressureMarginMmhg;
@@ -82,32 +83,18 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
     ASSERT_NE(tolerated, row.contains("detected_as")) << "a row is either detected_as or tolerated";
     const std::uint16_t expected = tolerated ? 0 : fault_bits(row["detected_as"]);
     ASSERT_TRUE(tolerated || expected != 0) << "a detected row names its fault bits";
-    // Exit 5: the supervisor latched a fault (docs/formats.md). A row whose
-    // bench leaves the model after the latch (`floods`: a tank filled up in
-    // the safe state) ends as a failed run, exit 3, its CSV kept as .partial
-    // and no summary: what it latched is read from the CSV.
-    const bool floods = row.contains("floods");
-    ASSERT_FALSE(floods && tolerated) << "a row that floods is a detected one";
-    if (floods) {
-      ASSERT_EQ(run.exit_code, 3) << run.output;
-      EXPECT_NE(run.output.find(row["floods"].get<std::string>()), std::string::npos) << run.output;
+    // Exit 5: the supervisor latched a fault (docs/formats.md).
+    ASSERT_EQ(run.exit_code, expected ? 5 : 0) << run.output;
+    const auto summary = read_json(base + ".summary.json");
+    const auto code = summary["fault_code"].get<std::uint16_t>();
+    if (tolerated) {
+      EXPECT_EQ(code, 0) << "a tolerated row latched " << code << ": update the matrix";
+      EXPECT_LE(summary["v_lv_tracking_rmse_ml"].get<double>(), row["max_tracking_rmse_ml"].get<double>());
     } else {
-      ASSERT_EQ(run.exit_code, expected ? 5 : 0) << run.output;
-    }
-    const std::string csv_path = base + (floods ? ".csv.partial" : ".csv");
-    nlohmann::json summary;
-    if (!floods) {
-      summary = read_json(base + ".summary.json");
-      const auto code = summary["fault_code"].get<std::uint16_t>();
-      if (tolerated) {
-        EXPECT_EQ(code, 0) << "a tolerated row latched " << code << ": update the matrix";
-        EXPECT_LE(summary["v_lv_tracking_rmse_ml"].get<double>(), row["max_tracking_rmse_ml"].get<double>());
-      } else {
-        EXPECT_EQ(code & expected, expected) << "fault_code " << code;
-      }
+      EXPECT_EQ(code & expected, expected) << "fault_code " << code;
     }
 
-    const auto rows = test::read_csv(csv_path);
+    const auto rows = test::read_csv(base + ".csv");
     ASSERT_GT(rows.size(), 1u);
     const auto& header = rows.front();
     const auto t_col = test::column(header, "t_s"), status_col = test::column(header, "status"),
@@ -115,13 +102,15 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
                p1_col = test::column(header, "p1_mmhg"), v_lv_col = test::column(header, "v_lv_ml");
     const double period_s = std::stod(rows[2][t_col]) - std::stod(rows[1][t_col]);
     long detected = -1, safe = -1;
-    std::uint16_t latched = 0;
     double p_lv_peak = -1e9, p1_peak = -1e9;
+    // The true V_LV over the whole run: under control, and in the safe state after a latch.
+    double v_lv_min = 1e9, v_lv_max = -1e9;
     for (std::size_t i = 1; i < rows.size(); ++i) {
+      v_lv_min = std::min(v_lv_min, std::stod(rows[i][v_lv_col]));
+      v_lv_max = std::max(v_lv_max, std::stod(rows[i][v_lv_col]));
       if (std::stod(rows[i][t_col]) < onset_s - 0.5 * period_s) continue;
       const long period = long(i - 1);
       if (detected < 0 && std::stol(rows[i][fault_col]) != 0) detected = period;
-      latched = static_cast<std::uint16_t>(latched | std::stol(rows[i][fault_col]));
       if (safe < 0 && (std::stol(rows[i][status_col]) & control::status_bits::kSafeState)) safe = period;
       p_lv_peak = std::max(p_lv_peak, std::stod(rows[i][p_lv_col]));
       p1_peak = std::max(p1_peak, std::stod(rows[i][p1_col]));
@@ -133,17 +122,8 @@ TEST(FaultMatrix, EveryRowLatchesItsFaultAndReachesTheSafeStateInTimeWithinTheBo
     }
     EXPECT_LE(p_lv_peak, kMaxPlvMmhg);
     EXPECT_LE(p1_peak, kMaxP1Mmhg);
-    if (floods) {
-      EXPECT_EQ(latched & expected, expected) << "fault_code " << latched;
-      for (std::size_t i = 1; i < rows.size(); ++i) {  // the true V_LV while under control
-        if (!(std::stol(rows[i][status_col]) & control::status_bits::kRunning)) continue;
-        EXPECT_GE(std::stod(rows[i][v_lv_col]), kMinVlvMl) << rows[i][t_col];
-        EXPECT_LE(std::stod(rows[i][v_lv_col]), kMaxVlvMl) << rows[i][t_col];
-      }
-    } else {
-      EXPECT_GE(summary["v_lv_min_under_control_ml"].get<double>(), kMinVlvMl);
-      EXPECT_LE(summary["v_lv_max_under_control_ml"].get<double>(), kMaxVlvMl);
-    }
+    EXPECT_GE(v_lv_min, kMinVlvMl);
+    EXPECT_LE(v_lv_max, kMaxVlvMl);
   }();
   fs::remove_all(dir);
 }

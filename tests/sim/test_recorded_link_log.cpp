@@ -1,7 +1,10 @@
 // A link log the QEMU firmware recorded (pv, 3 s, protocol version 2) is
 // kept in tests/data/: every refactor of the core, the protocol or the
-// firmware must still replay it bit for bit. The log was recorded before the
-// code was reorganised into one schema and one frame list (docs/architecture.md).
+// firmware must still replay it bit for bit. Recorded again when the safe
+// state began to vent in order (docs/control.md §7), which changes the pv
+// run's first period, before its start:
+//   hmcl-sim --scenario pv --duration 3 --set summary_beats=1 --target qemu
+//            --log tests/data/pv-qemu-protocol2.log
 #include <gtest/gtest.h>
 
 #include <string>

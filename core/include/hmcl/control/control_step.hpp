@@ -74,6 +74,7 @@ struct ValveOutputs {
   model::GasConductances<T> conductances = model::GasConductances<T>::Zero();  // what the codes give
   std::uint16_t status = 0;      // status_bits
   std::uint16_t fault_code = 0;  // safety::faults, latched
+  std::uint8_t held_vents = 0;   // bit v: vent v held shut by the safe state (safety::held_vents)
 };
 
 template <typename T>
@@ -103,7 +104,7 @@ void reset(ControlState<T>& s, const ControlConfig<T>& c) {
   s.requested = c.reference;
   s.reference.reset(c.reference, c.control_period_s);
   s.p1_ref_pa = c.bench.atmospheric_pressure_pa + c.p1_ref_gauge_pa;
-  s.applied = safety::safe_state_conductances(c.max_conductances());
+  s.applied = safety::safe_state_conductances(c.max_conductances(), 0);
 }
 
 // A new configuration while stopped: the state starts over as after reset,
@@ -218,9 +219,11 @@ template <typename T>
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
   s.gas_balance.restart();  // the estimator's spaces start over after it
   const GasConductances<T> g_max = c.max_conductances();
-  GasConductances<T> wanted = safety::safe_state_conductances(g_max);
   ValveOutputs<T> out;
+  GasConductances<T> wanted;
   if (s.supervisor.latched != 0) {
+    out.held_vents = safety::held_vents(gauge, r.usable_mask);
+    wanted = safety::safe_state_conductances(g_max, out.held_vents);
     // Name the channel where there is one: a missing one, or one above its limit.
     std::uint8_t channel = calibration::kNoChannel;
     calibration::Failure why = calibration::Failure::fault;
@@ -317,7 +320,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   const GasConductances<T> g_max = c.max_conductances();
   const bool drive = s.running && s.supervisor.latched == 0;
   if (s.running && s.supervisor.latched != 0) s.running = false;  // a fault stops the run
-  GasConductances<T> wanted = safety::safe_state_conductances(g_max);
+  GasConductances<T> wanted;
   if (drive) {
     r.v_ref_m3 = s.reference.volume_now();
     r.beat_index = s.reference.beat_index();
@@ -329,6 +332,8 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
                                      r.estimated_pressures_pa[kBalancePressure], s.p1_ref_pa);
     }
   } else {
+    out.held_vents = safety::held_vents(gauge, r.usable_mask);
+    wanted = safety::safe_state_conductances(g_max, out.held_vents);
     out.status |= sb::kSafeState;
   }
 
@@ -338,9 +343,10 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
     }
   }
   if (r.model_disagreement) out.status |= sb::kModelDisagreement;
-  // At the estimated pressure drops; in the safe state the vents fully open.
+  // At the estimated pressure drops; in the safe state the vents not held fully open.
+  const std::uint32_t open_vents = drive ? 0u : model::kVentMask & ~std::uint32_t{out.held_vents};
   detail::map_valves_and_report(s, c, wanted, gas_valve_pressure_differences(c.bench, r.estimated_pressures_pa),
-                                [&](int v) { return !drive && safety::is_vent(v); }, out);
+                                [&](int v) { return ((open_vents >> v) & 1u) != 0; }, out);
   return out;
 }
 

@@ -84,6 +84,14 @@ enum class GasNode : int { compressor, balance_tank, lv_cushion, ao_cushion, la_
 inline constexpr int kGasNodeCount = 6;
 inline constexpr int kBoundary = -1;  // no state, no sensor
 
+// The tank whose cushion holds gas mass `mass` (a StateIndex), or kBoundary.
+constexpr int tank_with_gas_mass(int mass) {
+  for (int t = 0; t < kLiquidTankCount; ++t) {
+    if (kLiquidTanks[t].gas_mass == mass) return t;
+  }
+  return kBoundary;
+}
+
 struct GasNodeInfo {
   std::string_view name;
   int mass;      // StateIndex, or kBoundary
@@ -126,7 +134,7 @@ constexpr ValveRole valve_role(int valve) {
   return link.to == GasNode::atmosphere ? ValveRole::vent : ValveRole::inlet;
 }
 
-// The safe state: supply and inlets shut, vents fully open. Bit v: valve v vents.
+// Bit v: valve v vents (the safe state opens it, safety/supervisor.hpp).
 inline constexpr std::uint32_t kVentMask = [] {
   std::uint32_t mask = 0;
   for (int v = 0; v < kGasValveCount; ++v) mask |= (valve_role(v) == ValveRole::vent ? 1u : 0u) << v;
@@ -201,13 +209,27 @@ struct LiquidPath {
   std::string_view name;
   int from;  // LiquidTankId
   int to;
+  bool one_way;  // a heart valve: liquid never flows from `to` to `from`
 };
 
 inline constexpr std::array<LiquidPath, kLiquidPathCount> kLiquidPaths{{
-    {"mitral", kLaTank, kLvTank},
-    {"aortic", kLvTank, kAoTank},
-    {"systemic", kAoTank, kLaTank},
+    {"mitral", kLaTank, kLvTank, true},
+    {"aortic", kLvTank, kAoTank, true},
+    {"systemic", kAoTank, kLaTank, false},
 }};
+
+// Bit s of kLiquidSources[t]: tank s can push liquid into tank t.
+inline constexpr std::array<std::uint8_t, kLiquidTankCount> kLiquidSources = [] {
+  std::array<std::uint8_t, kLiquidTankCount> sources{};
+  for (const LiquidPath& path : kLiquidPaths) {
+    sources[path.to] = static_cast<std::uint8_t>(sources[path.to] | (1u << path.from));
+    if (!path.one_way) sources[path.from] = static_cast<std::uint8_t>(sources[path.from] | (1u << path.to));
+  }
+  return sources;
+}();
+
+// The tank whose cushion vent `valve` lets out.
+constexpr int vented_tank(int valve) { return tank_with_gas_mass(node(kGasValveLinks[valve].from).mass); }
 
 // ---------------------------------------------------------------- Jacobian pattern
 // The states a node's or tank's pressures depend on: Tank 1's P1 on m1, a
@@ -222,13 +244,6 @@ struct StateSet {
     add(kLiquidTanks[tank].liquid_volume);
   }
 };
-
-constexpr int tank_with_gas_mass(int mass) {
-  for (int t = 0; t < kLiquidTankCount; ++t) {
-    if (kLiquidTanks[t].gas_mass == mass) return t;
-  }
-  return kBoundary;
-}
 
 constexpr void add_pressure_dependence(StateSet& set, GasNode n) {
   const int tank = tank_with_gas_mass(node(n).mass);

@@ -1,8 +1,9 @@
 // The safety supervisor runs every control step before outputs are applied.
 // Any fault it finds is latched until an explicit clear_faults (and only
 // clears if the condition is gone); while latched the valves are held in the
-// safe state: the supply and every inlet shut, every vent open (which valve
-// is which: model/bench_topology.hpp).
+// safe state: the supply and every inlet shut, every vent open but those
+// whose tank would take liquid from another (held_vents; which valve is
+// which: model/bench_topology.hpp).
 #pragma once
 
 #include <array>
@@ -219,12 +220,49 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
   return now;
 }
 
-// Supply and inlets shut, vents fully open.
+// The safe state's ordered venting (docs/control.md §7): a vent is held shut
+// while a tank that can push liquid into its tank (model::kLiquidSources)
+// reads a bottom pressure more than this above its tank's. 2 mmHg: ≈ 3σ of
+// the difference of two channels at the shipped noise (0.5 mmHg each), so a
+// bench at rest holds nothing but the odd period; a vented tank takes liquid
+// from a tank at most this much above it, until their bottoms level.
+inline constexpr double kVentHoldMarginPa = 266.6;  // 2 mmHg
+
+// Bit v: vent v held shut, judged on the measured bottom pressures (what
+// drives liquid between tanks), and only while its cushion is above
+// atmospheric: venting one at or below it lets air in, which raises the
+// tank's pressure (held, a tank that feeds another would draw its cushion
+// below atmospheric and stop feeding it). A channel not usable this step
+// holds nothing. At least one vent is always open: held vents would need a
+// cycle of tanks, each above the next by the margin. Not inlined: the step
+// and the calibration's share one copy (flash), and only the safe state calls it.
 template <typename T>
-model::GasConductances<T> safe_state_conductances(const model::GasConductances<T>& g_max) {
+[[gnu::noinline]] std::uint8_t held_vents(const model::BenchPressures<T>& measured_gauge_pa, std::uint8_t usable_mask) {
+  const auto usable = [&](int ch) { return ((usable_mask >> ch) & 1u) != 0; };
+  std::uint8_t held = 0;
+  model::for_each_index<model::kGasValveCount>([&](auto v) {
+    if constexpr (model::is_vent(v)) {
+      constexpr int tank = model::vented_tank(v);
+      constexpr int gas = model::tank_gas_index(tank), bottom = model::tank_liquid_index(tank);
+      if (!(usable(gas) && usable(bottom) && measured_gauge_pa[gas] > T(0))) return;
+      for (int source = 0; source < model::kLiquidTankCount; ++source) {
+        const int source_bottom = model::tank_liquid_index(source);
+        if (((model::kLiquidSources[tank] >> source) & 1u) && usable(source_bottom) &&
+            measured_gauge_pa[source_bottom] > measured_gauge_pa[bottom] + T(kVentHoldMarginPa)) {
+          held = static_cast<std::uint8_t>(held | (1u << v));
+        }
+      }
+    }
+  });
+  return held;
+}
+
+// Supply and inlets shut, vents fully open but the `held` ones (bit v: vent v), shut.
+template <typename T>
+model::GasConductances<T> safe_state_conductances(const model::GasConductances<T>& g_max, std::uint8_t held) {
   model::GasConductances<T> g = model::GasConductances<T>::Zero();
   model::for_each_index<model::kGasValveCount>([&](auto v) {
-    if constexpr (model::is_vent(v)) g[v] = g_max[v];
+    if constexpr (model::is_vent(v)) g[v] = ((held >> v) & 1u) ? T(0) : g_max[v];
   });
   return g;
 }

@@ -1,0 +1,149 @@
+// The safe state's ordered venting (safety::held_vents, docs/control.md §7):
+// a vent is held shut while a tank that can push liquid into its tank reads
+// a bottom pressure more than the margin above its tank's.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+
+#include "core_test_support.hpp"
+
+namespace {
+
+using namespace hmcl;
+using model::kAoPressure;
+using model::kLaPressure;
+using model::kLvPressure;
+
+constexpr std::uint8_t bit(int valve) { return static_cast<std::uint8_t>(1u << valve); }
+constexpr std::uint8_t kAllVents = bit(model::kLvVentValve) | bit(model::kLaVentValve) | bit(model::kAoVentValve);
+constexpr double kMargin = safety::kVentHoldMarginPa;
+constexpr double kBase = 2666.4;  // 20 mmHg on every channel
+// Far above the float rounding at these pressures (≈ 0.0005 Pa), far below the margin.
+constexpr double kStep = 1.0;
+
+// Every liquid path into a tank: the vent of the tank it fills, the bottom
+// channel of the tank it comes from, the bottom and gas channels of the one it fills.
+struct LiquidPathIntoAVentedTank {
+  int vent, source, tank, gas;
+};
+constexpr LiquidPathIntoAVentedTank kPaths[] = {
+    {model::kLvVentValve, kLaPressure, kLvPressure, model::kLvGasPressure},  // LA → LV (mitral)
+    {model::kAoVentValve, kLvPressure, kAoPressure, model::kAoGasPressure},  // LV → AO (aortic)
+    {model::kAoVentValve, kLaPressure, kAoPressure, model::kAoGasPressure},  // LA → AO (R_sys)
+    {model::kLaVentValve, kAoPressure, kLaPressure, model::kLaGasPressure},  // AO → LA (R_sys)
+};
+
+model::BenchPressures<float> level_bench() {
+  model::BenchPressures<float> p;
+  p.fill(float(kBase));
+  return p;
+}
+
+// Each liquid path into a vented tank: the vent is held with the source
+// just above the margin and open just below it.
+TEST(SafeState, EachVentIsHeldJustAboveTheMarginAndOpenJustBelowIt) {
+  EXPECT_EQ(safety::held_vents(level_bench(), layout::kAllChannelsMask), 0u) << "a level bench holds nothing";
+  for (const LiquidPathIntoAVentedTank& c : kPaths) {
+    SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
+    auto p = level_bench();
+    p[c.source] = float(kBase + kMargin + kStep);
+    EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+    p[c.source] = float(kBase + kMargin - kStep);
+    EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+    // The same with the vented tank moved instead of the source.
+    p = level_bench();
+    p[c.tank] = float(kBase - kMargin - kStep);
+    EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+    p[c.tank] = float(kBase - kMargin + kStep);
+    EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+  }
+}
+
+// The heart valves pass liquid one way only: a tank above another across
+// one of them, backwards, is no reason to hold.
+TEST(SafeState, NoVentIsHeldAgainstAHeartValvesDirection) {
+  auto p = level_bench();
+  p[kLvPressure] = float(kBase + 100 * kMargin);  // LV far above LA: the mitral valve is shut
+  EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask) & bit(model::kLaVentValve));
+  p = level_bench();
+  p[kAoPressure] = float(kBase + 100 * kMargin);  // AO far above LV: the aortic valve is shut
+  EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask) & bit(model::kLvVentValve));
+}
+
+// The bottom channels judge; a gas channel only says whether its cushion is
+// above atmospheric, and P1 is none of the rule's business. Only vents are held.
+TEST(SafeState, OnlyTheBottomPressuresJudgeAndOnlyVentsAreHeld) {
+  auto p = level_bench();
+  for (int ch : {int(model::kBalancePressure), int(model::kLvGasPressure), int(model::kAoGasPressure),
+                 int(model::kLaGasPressure)}) {
+    p[ch] = float(kBase + 100 * kMargin);
+  }
+  EXPECT_EQ(safety::held_vents(p, layout::kAllChannelsMask), 0u);
+  test::Random rng(7);
+  for (int trial = 0; trial < 1000; ++trial) {
+    for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) p[ch] = float(rng.uniform(-2000.0, 35000.0));
+    EXPECT_EQ(safety::held_vents(p, layout::kAllChannelsMask) & ~kAllVents, 0);
+  }
+}
+
+// A cushion at or below atmospheric is vented whatever is above its tank:
+// its vent then lets air in, which raises the tank's pressure.
+TEST(SafeState, AVentIsHeldOnlyWhileItsCushionIsAboveAtmospheric) {
+  for (const LiquidPathIntoAVentedTank& c : kPaths) {
+    SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
+    auto p = level_bench();
+    p[c.source] = float(kBase + 100 * kMargin);
+    p[c.gas] = float(kStep);
+    EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+    p[c.gas] = 0.0f;
+    EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+    p[c.gas] = float(-kStep);
+    EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+  }
+}
+
+// A channel this step cannot use gives no reason to hold: the vent opens
+// as in the fixed safe state.
+TEST(SafeState, AnUnusableChannelOfEitherTankFallsBackToVenting) {
+  for (const LiquidPathIntoAVentedTank& c : kPaths) {
+    SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
+    auto p = level_bench();
+    p[c.source] = float(kBase + 100 * kMargin);
+    // The other paths into the same tank stay level, so only this one can hold.
+    ASSERT_TRUE(safety::held_vents(p, layout::kAllChannelsMask) & bit(c.vent));
+    for (int unusable : {c.source, c.tank, c.gas}) {
+      const auto mask = static_cast<std::uint8_t>(layout::kAllChannelsMask & ~(1u << unusable));
+      EXPECT_FALSE(safety::held_vents(p, mask) & bit(c.vent)) << "channel " << unusable << " unusable";
+    }
+    EXPECT_EQ(safety::held_vents(p, 0), 0u) << "no channel usable";
+  }
+}
+
+// Held vents would need a cycle of tanks each above the next by the
+// margin: on every grid point of the three bottom pressures (steps of half
+// the margin, so differences fall on the margin and half a margin either
+// side of it) and with any channels unusable, at least one vent stays open.
+TEST(SafeState, NeverAreAllThreeVentsHeld) {
+  constexpr int kPoints = 25;
+  int some_held = 0, two_held = 0;
+  auto p = level_bench();
+  for (int lv = 0; lv < kPoints; ++lv) {
+    for (int ao = 0; ao < kPoints; ++ao) {
+      for (int la = 0; la < kPoints; ++la) {
+        p[kLvPressure] = float(lv * kMargin / 2);
+        p[kAoPressure] = float(ao * kMargin / 2);
+        p[kLaPressure] = float(la * kMargin / 2);
+        for (std::uint8_t mask = 0; mask <= layout::kAllChannelsMask; ++mask) {
+          const std::uint8_t held = safety::held_vents(p, mask);
+          ASSERT_NE(held, kAllVents) << lv << " " << ao << " " << la << " mask " << int(mask);
+          some_held += held != 0;
+          two_held += held != 0 && (held & (held - 1)) != 0;
+        }
+      }
+    }
+  }
+  EXPECT_GT(some_held, 0);
+  EXPECT_GT(two_held, 0) << "two vents held at once happens (the grid reaches it)";
+}
+
+}  // namespace
