@@ -94,6 +94,7 @@ static_assert(AcceptsConfigBlob<CoreController<float>>);
 static_assert(Calibrates<CoreController<float>>);
 static_assert(!AcceptsConfigBlob<CoreController<double>>);
 static_assert(FillsTelemetry<CoreController<float>>);
+static_assert(HoldsVents<CoreController<float>> && HoldsVents<CoreController<double>>);
 static_assert(LatchesFaults<CoreController<float>>);
 
 }  // namespace hmcl::firmware

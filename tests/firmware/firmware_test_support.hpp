@@ -25,6 +25,7 @@ struct ControllerScript {
   hal::host::FakeControlTick* tick_to_fire_during_step = nullptr;  // simulates a step that overruns
   bool reject_start = false;
   std::uint16_t fault_code = telemetry::kFaultCodeNone;
+  std::uint8_t held_vents = 0;  // what the controller's safe state holds shut (bit v: valve v)
   int steps = 0;
   io::SensorSample last_sample{};
   std::vector<telemetry::CommandCode> commands;
@@ -51,6 +52,7 @@ struct ScriptedController {
     std::array<float, layout::kGasValveCount> conductances{};
     std::uint16_t status = 0;
     std::uint16_t fault_code = telemetry::kFaultCodeNone;
+    std::uint8_t held_vents = 0;
   };
   struct Reply {
     telemetry::CommandResult result = telemetry::CommandResult::ok;
@@ -67,6 +69,7 @@ struct ScriptedController {
     outputs.dac_codes = script.codes;
     outputs.conductances.fill(1.0e-8f);
     outputs.fault_code = static_cast<std::uint16_t>(script.fault_code | state.latched);
+    outputs.held_vents = script.held_vents;
     return outputs;
   }
   static void latch_fault(State& state, std::uint16_t fault_bits) {
@@ -83,7 +86,7 @@ struct ScriptedController {
     return {telemetry::CommandResult::ok, value};
   }
 };
-static_assert(Controller<ScriptedController>);
+static_assert(Controller<ScriptedController> && HoldsVents<ScriptedController>);
 static_assert(LatchesFaults<ScriptedController>);
 
 
