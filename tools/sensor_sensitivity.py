@@ -11,6 +11,7 @@ switched off, so the error can be measured rather than faulted on), and with
 the calibration before the run. With --update the table replaces the one
 between the markers in the given file; without, it is printed.
 """
+import argparse
 import json
 import subprocess
 import sys

@@ -56,7 +56,7 @@ TEST(PaperLaw, ThePhysiologicalBeatRunsWithoutAPressureGuideAndTracksWorse) {
   EXPECT_NEAR(physiological.sv_ml, 70.0, 2.0);
   EXPECT_GT(physiological.isovolumic_contraction_ms, 30.0) << "the flat V_ref keeps both heart valves shut";
   EXPECT_GT(physiological.isovolumic_relaxation_ms, 40.0);
-  // Measured 13.6 ml against 2.2 (docs/control.md §5): the law only holds
+  // Measured 13.5 ml against 2.3 (docs/control.md §2): the law only holds
   // V_ref, and the isovolumic phases' pressure swing is left to the valves'
   // saturation. A change that brings it near the half-cosine's must say why.
   EXPECT_LE(physiological.v_lv_tracking_rmse_ml, 16.0);

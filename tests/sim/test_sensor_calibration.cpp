@@ -122,7 +122,26 @@ TEST(SensorCalibration, PerfectSensorsCalibrateToNothing) {
   // The hold reached its pressure; the head is the stated fill's.
   EXPECT_NEAR(units::pa_to_mmhg(r.calibration->hold_gauge_pa), 100.0, 2.0);
   EXPECT_NEAR(r.calibration->head_pa, 918.6e-6 / (1 / 4.89e6 + 1 / 1.957e6 + 1 / 0.9786e6), 2.0);
-  EXPECT_LE(r.v_lv_tracking_rmse_ml, 0.5);
+}
+
+// The run after a calibration starts its estimator from one sample's heads,
+// the LV's liquid σ ≈ 20 ml (50 ml off on seed 6): the gas balance waits for
+// the estimate before it judges the LV cushion (it latched gas_imbalance at
+// 0.1 s on seeds 6–8 before). Over seeds 1–8 nothing latches and each run
+// tracks within the calibration's 2 ml. Their mean, 0.48 ml on these 10 s
+// runs (0.37 on 16 s ones: the summary beats of a run that starts from the
+// bench at rest still settle), is held below 0.6.
+TEST(SensorCalibration, PerfectSensorsCalibratedTrackOnEverySeedAndLatchNothing) {
+  double sum = 0.0;
+  constexpr int kSeeds = 8;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    SCOPED_TRACE(seed);
+    const sim::RunSummary r = run(pv_with({}, true, {"seed=" + std::to_string(seed)}));
+    EXPECT_EQ(r.fault_code, 0u);
+    EXPECT_LE(r.v_lv_tracking_rmse_ml, 2.0);
+    sum += r.v_lv_tracking_rmse_ml;
+  }
+  EXPECT_LE(sum / kSeeds, 0.6) << "measured 0.48";
 }
 
 TEST(SensorCalibration, EachChannelsOffsetAndSpanAtTheBoundsIsCalibratedOut) {

@@ -314,7 +314,12 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.parameters_at_bound = s.ekf.parameters_at_bound();
   watch.estimator_healthy = s.ekf.healthy(c.bench);
   watch.lv_volume_estimate_m3 = x[kLvLiquidVolume];
-  if ((r.usable_mask & safety::kGasBalanceChannelMask) == safety::kGasBalanceChannelMask) {
+  // The LV cushion's gas volume is the tank's less the estimated liquid:
+  // judged only once the estimator knows that liquid (after a start it
+  // comes from one noisy head, σ ≈ 20 ml, and converges in ≈ 0.1 s).
+  const bool lv_liquid_known = s.ekf.filter_covariance()(kLvLiquidVolume, kLvLiquidVolume) <=
+                               T(safety::kGasBalanceMaxLvLiquidSigmaM3 * safety::kGasBalanceMaxLvLiquidSigmaM3);
+  if ((r.usable_mask & safety::kGasBalanceChannelMask) == safety::kGasBalanceChannelMask && lv_liquid_known) {
     if (s.gas_balance.add(c.bench, absolute, c.sensor_sigma_pa, x, s.applied, c.control_period_s)) {
       watch.gas_imbalance_mask = s.gas_balance.out_mask;
     }

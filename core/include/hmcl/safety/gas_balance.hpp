@@ -38,6 +38,12 @@ inline constexpr std::uint8_t kGasBalanceChannelMask = [] {
 }();
 inline constexpr double kGasBalanceRelativeTolerance = 0.5;
 inline constexpr double kGasBalanceNoiseSigmas = 6.0;
+// The LV cushion's volume comes from the estimated liquid: the balance runs
+// (and restarts its windows) only while the estimator's σ of it is at most
+// this. 1 ml of it is ≈ 1.4 mg of gas, a fifth of what the smallest leak the
+// balance latches on moves in a window; at start-up, from one noisy head,
+// the σ is ≈ 20 ml (docs/control.md §7).
+inline constexpr double kGasBalanceMaxLvLiquidSigmaM3 = 1.0e-6;
 
 template <typename T>
 struct GasBalance {
