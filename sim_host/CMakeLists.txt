@@ -3,6 +3,7 @@
 add_library(hmcl_sim STATIC
   src/bench_plant.cpp
   src/scenario.cpp
+  src/hemodynamic_targets.cpp
   src/scenario_events.cpp
   src/scenario_json.cpp
   src/sensor_model.cpp

@@ -21,9 +21,6 @@ using nlohmann::json;
 using FitMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
 using FitVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
 
-constexpr const char* kQuantityNames[kFitQuantityCount] = {"heart_rate_bpm", "co_l_min",  "map_mmhg",
-                                                           "sbp_mmhg",       "dbp_mmhg",  "systolic_fraction"};
-
 // The settings the iteration moves, each with the scenario key it writes, the
 // step it is rounded to (so that the file says exactly what was run) and the
 // scale the iteration measures it in.
@@ -131,69 +128,6 @@ Eigen::Matrix4d physics_jacobian(const Scenario& s, const RunSummary& r) {
 }
 
 }  // namespace
-
-const char* fit_quantity_name(FitQuantity q) { return kQuantityNames[static_cast<int>(q)]; }
-
-std::string targets_text(const FitTargets& t) {
-  std::string text;
-  for (int q = 0; q < kFitQuantityCount; ++q) {
-    if (!t.value[q]) continue;
-    // (appended piece by piece: "," + … trips GCC 12's false -Wrestrict here)
-    if (!text.empty()) text += ',';
-    text += kQuantityNames[q];
-    text += '=';
-    text += format_number(*t.value[q]);
-  }
-  return text;
-}
-
-FitTargets parse_fit_targets(const std::string& text) {
-  auto fail = [](const std::string& why) -> void { throw std::invalid_argument("--fit: " + why); };
-  const std::string names =
-      "heart_rate_bpm, co_l_min, map_mmhg, sbp_mmhg, dbp_mmhg, systolic_fraction";
-  FitTargets t;
-  if (text.empty()) fail("expects name=value[,name=value…] with names from: " + names);
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t end = std::min(text.find(',', begin), text.size());
-    const std::string part = text.substr(begin, end - begin);
-    begin = end + 1;
-    const std::size_t eq = part.find('=');
-    if (eq == std::string::npos) fail("'" + part + "' is not name=value (names: " + names + ")");
-    const std::string name = part.substr(0, eq), value_text = part.substr(eq + 1);
-    const auto known = std::find(std::begin(kQuantityNames), std::end(kQuantityNames), name);
-    if (known == std::end(kQuantityNames)) fail("unknown target '" + name + "' (names: " + names + ")");
-    double v = 0.0;
-    const auto [stop, ec] = std::from_chars(value_text.data(), value_text.data() + value_text.size(), v);
-    if (value_text.empty() || ec != std::errc() || stop != value_text.data() + value_text.size() || !std::isfinite(v)) {
-      fail(name + "='" + value_text + "' is not a number");
-    }
-    auto& slot = t.value[known - std::begin(kQuantityNames)];
-    if (slot) fail("gives " + name + " twice");
-    slot = v;
-    const auto q = static_cast<FitQuantity>(known - std::begin(kQuantityNames));
-    const bool in_range =
-        q == FitQuantity::heart_rate_bpm ? v >= control::kMinHeartRateBpm && v <= control::kMaxHeartRateBpm
-        : q == FitQuantity::systolic_fraction ? v > 0.0 && v < 1.0
-                                              : v > 0.0;
-    if (!in_range) {
-      fail(name + "=" + value_text + " is out of range (" +
-           (q == FitQuantity::heart_rate_bpm
-                ? format_number(control::kMinHeartRateBpm) + ".." + format_number(control::kMaxHeartRateBpm)
-            : q == FitQuantity::systolic_fraction ? std::string("between 0 and 1, exclusive")
-                                                  : std::string("above 0")) +
-           ")");
-    }
-    if (end == text.size()) break;
-  }
-  const auto& sbp = t[FitQuantity::sbp_mmhg];
-  const auto& dbp = t[FitQuantity::dbp_mmhg];
-  const auto& map = t[FitQuantity::map_mmhg];
-  if (sbp && dbp && !(*sbp > *dbp)) fail("sbp_mmhg must be above dbp_mmhg");
-  if (map && sbp && !(*map < *sbp)) fail("map_mmhg must be below sbp_mmhg");
-  if (map && dbp && !(*map > *dbp)) fail("map_mmhg must be above dbp_mmhg");
-  return t;
-}
 
 double achieved(const RunSummary& r, FitQuantity q) {
   switch (q) {
@@ -443,7 +377,7 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
   // What it was fitted for, in place of any the start had.
   file.erase("targets");
   for (int q = 0; q < kFitQuantityCount; ++q) {
-    if (targets.value[q]) file["targets"][kQuantityNames[q]] = *targets.value[q];
+    if (targets.value[q]) file["targets"][fit_quantity_name(static_cast<FitQuantity>(q))] = *targets.value[q];
   }
   outcome.scenario_file = std::move(file);
   return finish("");
