@@ -14,7 +14,8 @@
 //      pausing (flow control) while a reply could not be queued
 //   6. feed the watchdog, but only if no tick arrived while 1-5 ran
 //      (otherwise: overrun, counted and flagged in the status word;
-//      safety::kOverrunsToLatch overruns in a row latch the controller's
+//      safety::kOverrunsToLatch late periods — overruns or missed ticks —
+//      within the last safety::kOverrunWindowPeriods latch the controller's
 //      `overrun` fault: safety/overrun_watch.hpp)
 //
 // The valves stay in the safe state from reset until a start command is
@@ -210,7 +211,12 @@ class Application {
   // SensorSample; returns whether any period ran.
   bool poll() {
     if (config_.lockstep) return poll_lockstep();
+    const std::uint32_t missed_before = counters_.missed_ticks;
     if (!pacing_.take(hw_.tick, counters_.missed_ticks)) return false;
+    // A tick that passed with no iteration at all was a late period too.
+    for (std::uint32_t m = counters_.missed_ticks - missed_before, n = 0; n < m && n < safety::kOverrunWindowPeriods; ++n) {
+      watch_overruns(true);
+    }
 
     const std::uint32_t step_start = hw_.cycles.now();
     hal::PressureSample raw{};
@@ -330,7 +336,7 @@ class Application {
     sticky_status_ |= telemetry::status_bits::kOverrun;
   }
 
-  // After a period: late ones in a row become the controller's fault.
+  // After a period: late ones close together become the controller's fault.
   void watch_overruns(bool overran) {
     if (!overrun_watch_.note(overran)) return;
     if constexpr (LatchesFaults<Ctl>) Ctl::latch_fault(state_, safety::faults::kOverrun);

@@ -58,16 +58,21 @@ FitTargets parse_fit_targets(const std::string& text) {
     if (slot) fail("gives " + name + " twice");
     slot = v;
     const auto q = static_cast<FitQuantity>(known - std::begin(kQuantityNames));
+    // Above what a heart gives at rest or in exercise (CO), or above the
+    // transducers' range (pressures): nothing the bench could be fitted to.
+    constexpr double kMaxCoLMin = 20.0, kMaxPressureMmhg = 300.0;
     const bool in_range =
         q == FitQuantity::heart_rate_bpm ? v >= control::kMinHeartRateBpm && v <= control::kMaxHeartRateBpm
         : q == FitQuantity::systolic_fraction ? v > 0.0 && v < 1.0
-                                              : v > 0.0;
+        : q == FitQuantity::co_l_min          ? v > 0.0 && v <= kMaxCoLMin
+                                              : v > 0.0 && v <= kMaxPressureMmhg;
     if (!in_range) {
       fail(name + "=" + value_text + " is out of range (" +
            (q == FitQuantity::heart_rate_bpm
                 ? format_number(control::kMinHeartRateBpm) + ".." + format_number(control::kMaxHeartRateBpm)
             : q == FitQuantity::systolic_fraction ? std::string("between 0 and 1, exclusive")
-                                                  : std::string("above 0")) +
+            : q == FitQuantity::co_l_min          ? std::string("above 0, at most 20 L/min")
+                                                  : std::string("above 0, at most 300 mmHg")) +
            ")");
     }
     if (end == text.size()) break;

@@ -571,7 +571,6 @@ int main(int argc, char** argv) {
   } catch (const hmcl::sim::ConfigError& e) {
     input_error(e.what());
   }
-  if (o.fit) return run_fit(o, scenario);
   const bool on_target = o.target.kind != hmcl::sim::TargetSpec::Kind::host;
   if ((o.log || on_target) && scenario.drive != hmcl::sim::DriveKind::closed_loop) {
     input_error((on_target ? "--target " + o.target_text : std::string("--log")) +
@@ -589,6 +588,7 @@ int main(int argc, char** argv) {
                   (serial ? "a real board has none" : "without either there is no application to load"));
     }
   }
+  if (o.fit) return run_fit(o, scenario);
   // A target runs the float core whatever core_scalar says (docs/firmware.md).
   check_target(o);
 

@@ -299,7 +299,7 @@ class Replayer {
     end_row(&got, matches);
     if (!matches) difference(got, sequence, status);
     pending_.reset();
-    // Late steps in a row latched the target's overrun fault after this frame.
+    // Late steps close together latched the target's overrun fault after this frame.
     if (overruns_.note(late)) control::latch_fault(state_, safety::faults::kOverrun);
     bad_frames_at_last_exchange_ = report_.bad_frames;
     if (!matches && options_.check) fail(report_.first_mismatch, ReplayError::Kind::difference);

@@ -134,7 +134,11 @@ std::vector<ScenarioEvent> parse_events(const json& list, const Scenario& s) {
       }
       ev.kind = spec->kind;
       ev.sensor_channel = ev.valve = ev.tank = index;
-      if (spec->max_value > 0.0) {
+      if (spec->kind == ScenarioEvent::Kind::step_load) {
+        // A whole number of instructions; 0 ends the load (the command's own range).
+        ev.value = required_value([max = spec->max_value](double v) { return v >= 0.0 && v <= max && v == std::floor(v); },
+                                  "a whole number in [0, " + format_number(spec->max_value) + "] instructions");
+      } else if (spec->max_value > 0.0) {
         std::string range = "(0, ";
         range += format_number(spec->max_value);
         range += ']';

@@ -82,6 +82,9 @@ TEST(ControlStep, TheSafeStateHoldsTheVentsOfTanksThatWouldTakeLiquid) {
   out = b.step_with(over);
   ASSERT_TRUE(out.fault_code & safety::faults::kOverpressure);
   expect_safe(out);
+  // The AO's jump to 260 mmHg failed the innovation gate, and still judges:
+  // after a valve fault the model, not the channel, is wrong.
+  ASSERT_TRUE(b.state.report.rejected_mask & (1u << model::kAoPressure)) << "the AO reading was rejected";
   EXPECT_EQ(out.held_vents, (1u << model::kLvVentValve) | (1u << model::kLaVentValve));
 }
 

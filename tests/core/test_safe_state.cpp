@@ -1,6 +1,8 @@
 // The safe state's ordered venting (safety::held_vents, docs/control.md §7):
 // a vent is held shut while a tank that can push liquid into its tank reads
-// a bottom pressure more than the margin above its tank's.
+// a bottom pressure above its tank's less the margin, through a heart valve
+// (it vents only once the margin above its source), or above its tank's
+// plus the margin, across R_sys (both ways).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -17,7 +19,7 @@ using model::kLvPressure;
 constexpr std::uint8_t bit(int valve) { return static_cast<std::uint8_t>(1u << valve); }
 constexpr std::uint8_t kAllVents = bit(model::kLvVentValve) | bit(model::kLaVentValve) | bit(model::kAoVentValve);
 constexpr double kMargin = safety::kVentHoldMarginPa;
-constexpr float kLimit = 33330.0f;  // the tanks' limit, 250 mmHg (safety.max_tank_gauge_pa)
+constexpr float kLimit = 37330.0f;  // where a hold is released: Tank 1's limit, 280 mmHg (safety.max_balance_gauge_pa)
 constexpr double kBase = 2666.4;  // 20 mmHg on every channel
 // Far above the float rounding at these pressures (≈ 0.0005 Pa), far below the margin.
 constexpr double kStep = 1.0;
@@ -26,12 +28,13 @@ constexpr double kStep = 1.0;
 // channel of the tank it comes from, the bottom and gas channels of the one it fills.
 struct LiquidPathIntoAVentedTank {
   int vent, source, tank, gas;
+  bool one_way;  // through a heart valve
 };
 constexpr LiquidPathIntoAVentedTank kPaths[] = {
-    {model::kLvVentValve, kLaPressure, kLvPressure, model::kLvGasPressure},  // LA → LV (mitral)
-    {model::kAoVentValve, kLvPressure, kAoPressure, model::kAoGasPressure},  // LV → AO (aortic)
-    {model::kAoVentValve, kLaPressure, kAoPressure, model::kAoGasPressure},  // LA → AO (R_sys)
-    {model::kLaVentValve, kAoPressure, kLaPressure, model::kLaGasPressure},  // AO → LA (R_sys)
+    {model::kLvVentValve, kLaPressure, kLvPressure, model::kLvGasPressure, true},   // LA → LV (mitral)
+    {model::kAoVentValve, kLvPressure, kAoPressure, model::kAoGasPressure, true},   // LV → AO (aortic)
+    {model::kAoVentValve, kLaPressure, kAoPressure, model::kAoGasPressure, false},  // LA → AO (R_sys)
+    {model::kLaVentValve, kAoPressure, kLaPressure, model::kLaGasPressure, false},  // AO → LA (R_sys)
 };
 
 model::BenchPressures<float> level_bench() {
@@ -40,22 +43,36 @@ model::BenchPressures<float> level_bench() {
   return p;
 }
 
+// A bench where nothing can push liquid into the path's tank but the path's
+// own source: every other bottom far below the tank's.
+model::BenchPressures<float> only_this_source(const LiquidPathIntoAVentedTank& c) {
+  auto p = level_bench();
+  for (int bottom : {int(kLvPressure), int(kAoPressure), int(kLaPressure)}) {
+    if (bottom != c.tank && bottom != c.source) p[bottom] = float(kBase - 100 * kMargin);
+  }
+  return p;
+}
+
 // Each liquid path into a vented tank: the vent is held with the source
 // just above the margin and open just below it.
-TEST(SafeState, EachVentIsHeldJustAboveTheMarginAndOpenJustBelowIt) {
-  EXPECT_EQ(safety::held_vents(level_bench(), layout::kAllChannelsMask, kLimit), 0u) << "a level bench holds nothing";
+TEST(SafeState, EachVentIsHeldJustAboveItsThresholdAndOpenJustBelowIt) {
+  EXPECT_EQ(safety::held_vents(level_bench(), layout::kAllChannelsMask, kLimit),
+            bit(model::kLvVentValve) | bit(model::kAoVentValve))
+      << "level bottoms: the tanks behind a heart valve wait to be the margin above their source";
   for (const LiquidPathIntoAVentedTank& c : kPaths) {
     SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
-    auto p = level_bench();
-    p[c.source] = float(kBase + kMargin + kStep);
+    // Held while the source is above the tank's bottom + this.
+    const double threshold = c.one_way ? -kMargin : kMargin;
+    auto p = only_this_source(c);
+    p[c.source] = float(kBase + threshold + kStep);
     EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
-    p[c.source] = float(kBase + kMargin - kStep);
+    p[c.source] = float(kBase + threshold - kStep);
     EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
     // The same with the vented tank moved instead of the source.
-    p = level_bench();
-    p[c.tank] = float(kBase - kMargin - kStep);
+    p = only_this_source(c);
+    p[c.tank] = float(kBase - threshold - kStep);
     EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
-    p[c.tank] = float(kBase - kMargin + kStep);
+    p[c.tank] = float(kBase - threshold + kStep);
     EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
   }
 }
@@ -67,6 +84,7 @@ TEST(SafeState, NoVentIsHeldAgainstAHeartValvesDirection) {
   p[kLvPressure] = float(kBase + 100 * kMargin);  // LV far above LA: the mitral valve is shut
   EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(model::kLaVentValve));
   p = level_bench();
+  p[kLaPressure] = float(kBase - 100 * kMargin);  // (the LA far below the LV: it holds nothing)
   p[kAoPressure] = float(kBase + 100 * kMargin);  // AO far above LV: the aortic valve is shut
   EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(model::kLvVentValve));
 }
@@ -79,7 +97,8 @@ TEST(SafeState, OnlyTheBottomPressuresJudgeAndOnlyVentsAreHeld) {
                  int(model::kLaGasPressure)}) {
     p[ch] = float(kBase + 100 * kMargin);
   }
-  EXPECT_EQ(safety::held_vents(p, layout::kAllChannelsMask, kLimit), 0u);
+  EXPECT_EQ(safety::held_vents(p, layout::kAllChannelsMask, kLimit),
+            safety::held_vents(level_bench(), layout::kAllChannelsMask, kLimit));
   test::Random rng(7);
   for (int trial = 0; trial < 1000; ++trial) {
     for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) p[ch] = float(rng.uniform(-2000.0, 35000.0));
@@ -92,7 +111,7 @@ TEST(SafeState, OnlyTheBottomPressuresJudgeAndOnlyVentsAreHeld) {
 TEST(SafeState, AVentIsHeldOnlyWhileItsCushionIsAboveAtmospheric) {
   for (const LiquidPathIntoAVentedTank& c : kPaths) {
     SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
-    auto p = level_bench();
+    auto p = only_this_source(c);
     p[c.source] = float(kBase + 100 * kMargin);
     p[c.gas] = float(kStep);
     EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
@@ -103,17 +122,20 @@ TEST(SafeState, AVentIsHeldOnlyWhileItsCushionIsAboveAtmospheric) {
   }
 }
 
-// A cushion at the tanks' limit is vented whatever is above its tank:
-// holding it could only let a stuck inlet take it higher.
-TEST(SafeState, AVentIsHeldOnlyWhileItsCushionIsBelowTheTanksLimit) {
+// A tank at Tank 1's limit, on its gas or its bottom, is vented whatever is
+// above it: past it only a stuck inlet can be feeding its cushion.
+TEST(SafeState, AVentIsHeldOnlyWhileItsTankIsBelowTheReleasePressure) {
   for (const LiquidPathIntoAVentedTank& c : kPaths) {
     SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
-    auto p = level_bench();
+    auto p = only_this_source(c);
     p[c.source] = 2.0f * kLimit;
     p[c.gas] = kLimit - float(kStep);
     EXPECT_TRUE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
     p[c.gas] = kLimit;
     EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
+    p[c.gas] = kLimit - float(kStep);
+    p[c.tank] = kLimit;
+    EXPECT_FALSE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent)) << "the bottom at the limit";
   }
 }
 
@@ -122,9 +144,9 @@ TEST(SafeState, AVentIsHeldOnlyWhileItsCushionIsBelowTheTanksLimit) {
 TEST(SafeState, AnUnusableChannelOfEitherTankFallsBackToVenting) {
   for (const LiquidPathIntoAVentedTank& c : kPaths) {
     SCOPED_TRACE(testing::Message() << "vent " << c.vent << ", source channel " << c.source);
-    auto p = level_bench();
+    auto p = only_this_source(c);
     p[c.source] = float(kBase + 100 * kMargin);
-    // The other paths into the same tank stay level, so only this one can hold.
+    // The other paths into the same tank are far below, so only this one can hold.
     ASSERT_TRUE(safety::held_vents(p, layout::kAllChannelsMask, kLimit) & bit(c.vent));
     for (int unusable : {c.source, c.tank, c.gas}) {
       const auto mask = static_cast<std::uint8_t>(layout::kAllChannelsMask & ~(1u << unusable));
@@ -134,13 +156,16 @@ TEST(SafeState, AnUnusableChannelOfEitherTankFallsBackToVenting) {
   }
 }
 
-// Held vents would need a cycle of tanks each above the next by the
-// margin: on every grid point of the three bottom pressures (steps of half
-// the margin, so differences fall on the margin and half a margin either
-// side of it) and with any channels unusable, at least one vent stays open.
-TEST(SafeState, NeverAreAllThreeVentsHeld) {
+// All three vents held needs the AO above the LA by more than the margin
+// (the LA's vent held by it, the AO's by the LV, the LV's by the LA): then
+// liquid runs from the AO into the LA through R_sys until they are within the
+// margin and the LA vents, so the bench is never sealed for good. On every
+// grid point of the three bottom pressures (steps of half the margin, so
+// differences fall on the margin and half a margin either side of it) and
+// with any channels unusable.
+TEST(SafeState, AllThreeVentsAreHeldOnlyWhileTheAoDrainsIntoTheLa) {
   constexpr int kPoints = 25;
-  int some_held = 0, two_held = 0;
+  int some_held = 0, all_held = 0;
   auto p = level_bench();
   for (int lv = 0; lv < kPoints; ++lv) {
     for (int ao = 0; ao < kPoints; ++ao) {
@@ -150,15 +175,16 @@ TEST(SafeState, NeverAreAllThreeVentsHeld) {
         p[kLaPressure] = float(la * kMargin / 2);
         for (std::uint8_t mask = 0; mask <= layout::kAllChannelsMask; ++mask) {
           const std::uint8_t held = safety::held_vents(p, mask, kLimit);
-          ASSERT_NE(held, kAllVents) << lv << " " << ao << " " << la << " mask " << int(mask);
           some_held += held != 0;
-          two_held += held != 0 && (held & (held - 1)) != 0;
+          if (held != kAllVents) continue;
+          ++all_held;
+          ASSERT_GT(p[kAoPressure], p[kLaPressure] + float(kMargin)) << lv << " " << ao << " " << la;
         }
       }
     }
   }
   EXPECT_GT(some_held, 0);
-  EXPECT_GT(two_held, 0) << "two vents held at once happens (the grid reaches it)";
+  EXPECT_GT(all_held, 0) << "the grid reaches the case";
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
-// Late steps (docs/control.md §7, "Late steps"): one or two in a row are
-// flagged, three latch the controller's `overrun` fault; on the tick loop a
-// tick during the iteration is late, in lockstep a step past its deadline.
-// The deadline's test hook (test_step_load) exists only where a board gives it.
+// Late steps (docs/control.md §7, "Late steps"): one or two late periods
+// within eight are flagged, three latch the controller's `overrun` fault; on
+// the tick loop a tick during the iteration, or one that passed with none, is
+// late, in lockstep a step past its deadline. The deadline's test hook
+// (test_step_load) exists only where a board gives it.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -21,7 +22,7 @@ using telemetry::CommandResult;
 namespace status = telemetry::status_bits;
 constexpr std::uint16_t kOverrunFault = safety::faults::kOverrun;
 
-static_assert(safety::kOverrunsToLatch == 3, "the tests below count three");
+static_assert(safety::kOverrunsToLatch == 3 && safety::kOverrunWindowPeriods == 8, "the tests below count three in eight");
 
 // A tick loop whose next `late` iterations overrun (a tick fires during the step).
 // (A late iteration leaves its tick pending: the next one runs at once.)
@@ -36,23 +37,27 @@ void run_periods(Rig& rig, int periods, bool late) {
   rig.script.tick_to_fire_during_step = nullptr;
 }
 
-TEST(Application, ThreeOverrunsInARowLatchTheOverrunFaultTwoDoNot) {
+TEST(Application, ThreeLatePeriodsWithinEightLatchTheOverrunFaultTwoDoNot) {
   Rig rig;
   rig.send(CommandCode::start);
   rig.period();
   ASSERT_TRUE(rig.app.running());
 
-  // Two late, one on time, two late: never three in a row.
-  run_periods(rig, 2, true);
-  run_periods(rig, 1, false);
-  run_periods(rig, 2, true);
-  run_periods(rig, 1, false);
-  EXPECT_EQ(rig.app.counters().overruns, 4u);
-  EXPECT_EQ(rig.app.controller_state().latched, 0) << "two late periods in a row are only flagged";
+  // Two late, six on time, two late...: never three within eight.
+  for (int round = 0; round < 3; ++round) {
+    run_periods(rig, 2, true);
+    run_periods(rig, 6, false);
+  }
+  EXPECT_EQ(rig.app.counters().overruns, 6u);
+  EXPECT_EQ(rig.app.controller_state().latched, 0) << "two late periods within eight are only flagged";
   EXPECT_TRUE(rig.app.running());
 
-  run_periods(rig, 3, true);
-  EXPECT_EQ(rig.app.controller_state().latched, kOverrunFault) << "the third late period in a row latches";
+  // Two late, five on time, one late: the third within eight.
+  run_periods(rig, 2, true);
+  run_periods(rig, 5, false);
+  EXPECT_EQ(rig.app.controller_state().latched, 0);
+  run_periods(rig, 1, true);
+  EXPECT_EQ(rig.app.controller_state().latched, kOverrunFault) << "the third late period within eight latches";
   run_periods(rig, 1, false);
   EXPECT_FALSE(rig.app.running()) << "the latch ends the run";
   EXPECT_EQ(rig.valves.applied(), boards::stm32f746g_disco::kSafeValveCodes);
@@ -61,12 +66,34 @@ TEST(Application, ThreeOverrunsInARowLatchTheOverrunFaultTwoDoNot) {
   EXPECT_EQ(frames.back().fault_code & kOverrunFault, kOverrunFault);
   EXPECT_NE(frames.back().status & status::kSafeState, 0);
 
-  // On time again, the latch stays until clear_faults, and start is taken after it.
-  run_periods(rig, 5, false);
+  // On time again, the latch stays until clear_faults.
+  run_periods(rig, 8, false);
   EXPECT_EQ(rig.app.controller_state().latched, kOverrunFault);
   rig.send(CommandCode::clear_faults);
   run_periods(rig, 1, false);
   EXPECT_EQ(rig.app.controller_state().latched, 0);
+}
+
+// A loop that alternates a long iteration (the next tick comes during it,
+// and the one after passes with no iteration) and a short one feeds the
+// watchdog on every short one and is never late three times in a row; the
+// missed ticks count, and it latches.
+TEST(Application, MissedTicksAreLatePeriodsAndAnAlternatingLoopLatches) {
+  Rig rig;
+  rig.send(CommandCode::start);
+  rig.period();
+  ASSERT_TRUE(rig.app.running());
+  for (int i = 0; i < 4 && rig.app.controller_state().latched == 0; ++i) {
+    rig.tick.fire();
+    rig.script.tick_to_fire_during_step = &rig.tick;  // long: a tick during it...
+    ASSERT_TRUE(rig.app.poll());
+    rig.script.tick_to_fire_during_step = nullptr;
+    rig.tick.fire();  // ...and one more before the next iteration: missed
+    ASSERT_TRUE(rig.app.poll());
+  }
+  EXPECT_GT(rig.app.counters().missed_ticks, 0u);
+  EXPECT_GT(rig.watchdog.feeds(), 1) << "the short iterations fed the watchdog";
+  EXPECT_EQ(rig.app.controller_state().latched, kOverrunFault);
 }
 
 TEST(Application, AClearedOverrunFaultLatchesAgainWhileTheLoopIsStillLate) {

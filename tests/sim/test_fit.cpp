@@ -59,7 +59,9 @@ TEST(FitTargets, BadListsNameWhatIsWrong) {
       {"map_mmhg", "'map_mmhg' is not name=value"},
       {"heart_rate_bpm=300", "heart_rate_bpm=300 is out of range (20..250)"},
       {"systolic_fraction=1", "out of range (between 0 and 1, exclusive)"},
-      {"co_l_min=-1", "co_l_min=-1 is out of range (above 0)"},
+      {"co_l_min=-1", "co_l_min=-1 is out of range (above 0, at most 20 L/min)"},
+      {"co_l_min=20.5", "co_l_min=20.5 is out of range (above 0, at most 20 L/min)"},
+      {"map_mmhg=301", "map_mmhg=301 is out of range (above 0, at most 300 mmHg)"},
       {"sbp_mmhg=80,dbp_mmhg=80", "sbp_mmhg must be above dbp_mmhg"},
       {"map_mmhg=130,sbp_mmhg=120", "map_mmhg must be below sbp_mmhg"},
   };

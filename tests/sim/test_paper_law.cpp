@@ -1,5 +1,5 @@
 // The paper's control law (eq. 63–65, `controller` = paper) in closed loop on
-// the pv bench with the default noise, as docs/control.md §3 reports it: as
+// the pv bench with the default noise, as docs/control.md §2 reports it: as
 // printed it runs away, sign-corrected it beats within the valves' limits,
 // and with g2/g3's limits ×10 it tracks. With the physiological reference
 // it beats too, without the pressure guide the cascade FBL has for the
@@ -32,7 +32,7 @@ TEST(PaperLaw, AsPrintedTheLoopRunsAwayAndTheLvStopsBeating) {
   RecordProperty("printed", r.to_json().dump());
   EXPECT_LT(r.sv_ml, 1.0) << "eq. 63's sign feeds the error back: g2 and g3 both open, no beat";
   EXPECT_GT(r.v_lv_tracking_rmse_ml, 30.0);
-  EXPECT_EQ(r.fault_code, 0u) << "the LV stays inside its volume window: nothing latches (docs/control.md §3)";
+  EXPECT_EQ(r.fault_code, 0u) << "the LV stays inside its volume window: nothing latches (docs/control.md §2)";
 }
 
 TEST(PaperLaw, SignCorrectedItBeatsWithinTheValvesLimitsAndTracksWithThemTimesTen) {

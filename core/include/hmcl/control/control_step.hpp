@@ -145,6 +145,20 @@ bool take_calibration(ControlState<T>& s, ControlConfig<T>& c) {
 
 namespace detail {
 
+// The channels the safe state's ordered venting may judge on: usable this
+// step and not missing (frozen, or railed for a run). Not those the
+// innovation gate rejects: after a valve fault the model, not the channel,
+// is wrong — g4 stuck open keeps the LA's readings outside the gate, and
+// they are what holds the LV's vent (docs/control.md §7).
+template <typename T>
+std::uint8_t trusted_channels(const ControlState<T>& s, const ControlConfig<T>& c, std::uint8_t usable) {
+  auto mask = usable;
+  for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
+    if (safety::channel_missing(s.supervisor, c.safety, ch)) mask = static_cast<std::uint8_t>(mask & ~(1u << ch));
+  }
+  return mask;
+}
+
 // `bench` is the configured bench with the estimated path resistances.
 template <typename T>
 model::GasConductances<T> controller_conductances(ControlState<T>& s, const ControlConfig<T>& c,
@@ -230,7 +244,7 @@ template <typename T>
   ValveOutputs<T> out;
   GasConductances<T> wanted;
   if (s.supervisor.latched != 0) {
-    out.held_vents = safety::held_vents(gauge, r.usable_mask, c.safety.max_tank_gauge_pa);
+    out.held_vents = safety::held_vents(gauge, detail::trusted_channels(s, c, r.usable_mask), c.safety.max_balance_gauge_pa);
     wanted = safety::safe_state_conductances(g_max, out.held_vents);
     // Name the channel where there is one: a missing one, or one above its limit.
     std::uint8_t channel = calibration::kNoChannel;
@@ -345,7 +359,8 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
                                      r.estimated_pressures_pa[kBalancePressure], s.p1_ref_pa);
     }
   } else {
-    out.held_vents = safety::held_vents(gauge, r.usable_mask, c.safety.max_tank_gauge_pa);
+    out.held_vents =
+        safety::held_vents(gauge, detail::trusted_channels(s, c, r.usable_mask), c.safety.max_balance_gauge_pa);
     wanted = safety::safe_state_conductances(g_max, out.held_vents);
     out.status |= sb::kSafeState;
   }

@@ -227,6 +227,15 @@ inline constexpr std::array<std::uint8_t, kLiquidTankCount> kLiquidSources = [] 
   }
   return sources;
 }();
+// Bit s of kOneWaySources[t]: tank s pushes liquid into tank t through a heart
+// valve, which never lets it back.
+inline constexpr std::array<std::uint8_t, kLiquidTankCount> kOneWaySources = [] {
+  std::array<std::uint8_t, kLiquidTankCount> sources{};
+  for (const LiquidPath& path : kLiquidPaths) {
+    if (path.one_way) sources[path.to] = static_cast<std::uint8_t>(sources[path.to] | (1u << path.from));
+  }
+  return sources;
+}();
 
 // The tank whose cushion vent `valve` lets out.
 constexpr int vented_tank(int valve) { return tank_with_gas_mass(node(kGasValveLinks[valve].from).mass); }

@@ -232,15 +232,16 @@ inline constexpr double kVentHoldMarginPa = 266.6;  // 2 mmHg
 // drives liquid between tanks), and only while its cushion is above
 // atmospheric: venting one at or below it lets air in, which raises the
 // tank's pressure (held, a tank that feeds another would draw its cushion
-// below atmospheric and stop feeding it); and only while it is below the
-// tanks' limit `max_tank_gauge_pa`: a cushion that high is vented whatever,
-// since holding it could only let a stuck inlet (or a source channel that
-// reads high) take it further. A channel not usable this step holds nothing. At least one vent is always open: held vents would need a
+// below atmospheric and stop feeding it); and only while it is below
+// `release_gauge_pa` (the step passes Tank 1's limit: a held cushion can
+// rise to the pressure of the tank that feeds it, and past what Tank 1 may
+// hold only by gas from a stuck inlet, which a vent must then let out). A
+// channel not usable this step holds nothing. At least one vent is always open: held vents would need a
 // cycle of tanks, each above the next by the margin. Not inlined: the step
 // and the calibration's share one copy (flash), and only the safe state calls it.
 template <typename T>
 [[gnu::noinline]] std::uint8_t held_vents(const model::BenchPressures<T>& measured_gauge_pa, std::uint8_t usable_mask,
-                                          T max_tank_gauge_pa) {
+                                          T release_gauge_pa) {
   const auto usable = [&](int ch) { return ((usable_mask >> ch) & 1u) != 0; };
   std::uint8_t held = 0;
   model::for_each_index<model::kGasValveCount>([&](auto v) {
@@ -248,11 +249,19 @@ template <typename T>
       constexpr int tank = model::vented_tank(v);
       constexpr int gas = model::tank_gas_index(tank), bottom = model::tank_liquid_index(tank);
       const T cushion = measured_gauge_pa[gas];
-      if (!(usable(gas) && usable(bottom) && cushion > T(0) && cushion < max_tank_gauge_pa)) return;
+      if (!(usable(gas) && usable(bottom) && cushion > T(0) && cushion < release_gauge_pa &&
+            measured_gauge_pa[bottom] < release_gauge_pa)) {
+        return;
+      }
       for (int source = 0; source < model::kLiquidTankCount; ++source) {
         const int source_bottom = model::tank_liquid_index(source);
+        // Behind a heart valve the tank vents only once it is the margin
+        // above its source, so the valve stays shut while it vents; across
+        // R_sys, both ways, within the margin of it (or neither would vent).
+        const bool one_way = ((model::kOneWaySources[tank] >> source) & 1u) != 0;
+        const T margin = one_way ? -T(kVentHoldMarginPa) : T(kVentHoldMarginPa);
         if (((model::kLiquidSources[tank] >> source) & 1u) && usable(source_bottom) &&
-            measured_gauge_pa[source_bottom] > measured_gauge_pa[bottom] + T(kVentHoldMarginPa)) {
+            measured_gauge_pa[source_bottom] > measured_gauge_pa[bottom] + margin) {
           held = static_cast<std::uint8_t>(held | (1u << v));
         }
       }
