@@ -243,7 +243,9 @@ class Replayer {
       config::describe(decoded.error, text);
       cannot_replay(where + ": the uploaded configuration does not decode: " + text.data());
     }
-    control::reset(state_, configuration_);
+    // As the target applies it: the state starts over, the latched faults
+    // and the last calibration's report stay (control::reconfigure).
+    control::reconfigure(state_, configuration_);
     configured_ = true;
     ++report_.config_uploads;
     report_.config_crc = decoded.crc;
