@@ -375,9 +375,7 @@ DriveStep LockstepDrive::step(long k, const AdcSample& sample) {
     const auto mirror = control::step(mirror_state_, mirror_config_, in);
     compare_with_mirror(k, frame, mirror);
     // Late steps latch on the target after its frame; the mirror follows.
-    if (mirror_overruns_.note((frame.status & sb::kOverrun) != 0)) {
-      control::latch_fault(mirror_state_, safety::faults::kOverrun);
-    }
+    control::follow_target_timing(mirror_state_, mirror_overruns_, (frame.status & sb::kOverrun) != 0);
     if (mirror_was_calibrating && !mirror_state_.calibration.active()) {
       expected_calibration_ = calibration::report_frame(mirror_state_.calibration.report());
       control::take_calibration(mirror_state_, mirror_config_);

@@ -17,7 +17,6 @@
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/control/control_step.hpp"
 #include "hmcl/safety/overrun_watch.hpp"
-#include "hmcl/safety/supervisor.hpp"
 #include "hmcl/sim/output_file.hpp"
 #include "hmcl/sim/run_summary.hpp"
 #include "hmcl/telemetry/frames.hpp"
@@ -302,7 +301,7 @@ class Replayer {
     if (!matches) difference(got, sequence, status);
     pending_.reset();
     // Late steps close together latched the target's overrun fault after this frame.
-    if (overruns_.note(late)) control::latch_fault(state_, safety::faults::kOverrun);
+    control::follow_target_timing(state_, overruns_, late);
     bad_frames_at_last_exchange_ = report_.bad_frames;
     if (!matches && options_.check) fail(report_.first_mismatch, ReplayError::Kind::difference);
   }

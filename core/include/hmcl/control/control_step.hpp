@@ -20,6 +20,7 @@
 #include "hmcl/control/run_status.hpp"
 #include "hmcl/estimation/ekf.hpp"
 #include "hmcl/safety/gas_balance.hpp"
+#include "hmcl/safety/overrun_watch.hpp"
 #include "hmcl/io/sensor_calibration.hpp"
 #include "hmcl/io/valve_map.hpp"
 #include "hmcl/model/volume_elastance.hpp"
@@ -130,6 +131,15 @@ void latch_fault(ControlState<T>& s, std::uint16_t fault_bits) {
   s.supervisor.latched = static_cast<std::uint16_t>(s.supervisor.latched | fault_bits);
 }
 
+// A copy of a target's core (the lockstep mirror, a replay) after one of
+// the target's frames: late periods latched the target's `overrun` after
+// it, by the application's rule (safety/overrun_watch.hpp); the copy does
+// the same from the frame's overrun status bit.
+template <typename T>
+void follow_target_timing(ControlState<T>& s, safety::OverrunWatch& watch, bool frame_was_late) {
+  if (watch.note(frame_was_late)) latch_fault(s, safety::faults::kOverrun);
+}
+
 // After a step: a calibration that has just succeeded becomes the
 // configuration's transducer lines (and the state starts over on them, as
 // after an upload). True when `c` changed: a board stores it as it would an
@@ -145,18 +155,21 @@ bool take_calibration(ControlState<T>& s, ControlConfig<T>& c) {
 
 namespace detail {
 
-// The channels the safe state's ordered venting may judge on: usable this
-// step and not missing (frozen, or railed for a run). Not those the
-// innovation gate rejects: after a valve fault the model, not the channel,
-// is wrong — g4 stuck open keeps the LA's readings outside the gate, and
-// they are what holds the LV's vent (docs/control.md §7).
+// The safe state's conductances, its held vents in `out`. They are judged
+// on the channels usable this step and not missing (frozen, or railed for a
+// run); not on those the innovation gate rejects only: after a valve fault
+// the model, not the channel, is wrong — g4 stuck open keeps the LA's
+// readings outside the gate, and they are what holds the LV's vent
+// (docs/control.md §7).
 template <typename T>
-std::uint8_t trusted_channels(const ControlState<T>& s, const ControlConfig<T>& c, std::uint8_t usable) {
-  auto mask = usable;
+model::GasConductances<T> safe_state(const ControlState<T>& s, const ControlConfig<T>& c,
+                                     const model::BenchPressures<T>& gauge, std::uint8_t usable,
+                                     const model::GasConductances<T>& g_max, ValveOutputs<T>& out) {
   for (int ch = 0; ch < model::kPressureChannelCount; ++ch) {
-    if (safety::channel_missing(s.supervisor, c.safety, ch)) mask = static_cast<std::uint8_t>(mask & ~(1u << ch));
+    if (safety::channel_missing(s.supervisor, c.safety, ch)) usable = static_cast<std::uint8_t>(usable & ~(1u << ch));
   }
-  return mask;
+  out.held_vents = safety::held_vents(gauge, usable, c.safety.max_balance_gauge_pa);
+  return safety::safe_state_conductances(g_max, out.held_vents);
 }
 
 // `bench` is the configured bench with the estimated path resistances.
@@ -244,8 +257,7 @@ template <typename T>
   ValveOutputs<T> out;
   GasConductances<T> wanted;
   if (s.supervisor.latched != 0) {
-    out.held_vents = safety::held_vents(gauge, detail::trusted_channels(s, c, r.usable_mask), c.safety.max_balance_gauge_pa);
-    wanted = safety::safe_state_conductances(g_max, out.held_vents);
+    wanted = detail::safe_state(s, c, gauge, r.usable_mask, g_max, out);
     // Name the channel where there is one: a missing one, or one above its limit.
     std::uint8_t channel = calibration::kNoChannel;
     calibration::Failure why = calibration::Failure::fault;
@@ -359,9 +371,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
                                      r.estimated_pressures_pa[kBalancePressure], s.p1_ref_pa);
     }
   } else {
-    out.held_vents =
-        safety::held_vents(gauge, detail::trusted_channels(s, c, r.usable_mask), c.safety.max_balance_gauge_pa);
-    wanted = safety::safe_state_conductances(g_max, out.held_vents);
+    wanted = detail::safe_state(s, c, gauge, r.usable_mask, g_max, out);
     out.status |= sb::kSafeState;
   }
 

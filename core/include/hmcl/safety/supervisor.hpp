@@ -220,25 +220,28 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
   return now;
 }
 
-// The safe state's ordered venting (docs/control.md §7): a vent is held shut
-// while a tank that can push liquid into its tank (model::kLiquidSources)
-// reads a bottom pressure more than this above its tank's. 2 mmHg: ≈ 3σ of
-// the difference of two channels at the shipped noise (0.5 mmHg each), so a
-// bench at rest holds nothing but the odd period; a vented tank takes liquid
-// from a tank at most this much above it, until their bottoms level.
+// The safe state's ordered venting (docs/control.md §7): the margin m of
+// held_vents below. 2 mmHg: ≈ 3σ of the difference of two channels at the
+// shipped noise (0.5 mmHg each), so across R_sys a bench at rest holds
+// nothing but the odd period, and a vented tank takes liquid from one at
+// most m above it, until their bottoms level.
 inline constexpr double kVentHoldMarginPa = 266.6;  // 2 mmHg
 
-// Bit v: vent v held shut, judged on the measured bottom pressures (what
-// drives liquid between tanks), and only while its cushion is above
+// Bit v: vent v held shut while a tank that can push liquid into its tank
+// (model::kLiquidSources) could: through a heart valve while the source's
+// bottom is above the tank's less m (the tank vents only once m above it),
+// across R_sys while it is above the tank's plus m. Judged on the measured
+// bottom pressures (what drives liquid between tanks), and only while its cushion is above
 // atmospheric: venting one at or below it lets air in, which raises the
 // tank's pressure (held, a tank that feeds another would draw its cushion
 // below atmospheric and stop feeding it); and only while it is below
 // `release_gauge_pa` (the step passes Tank 1's limit: a held cushion can
 // rise to the pressure of the tank that feeds it, and past what Tank 1 may
 // hold only by gas from a stuck inlet, which a vent must then let out). A
-// channel not usable this step holds nothing. At least one vent is always open: held vents would need a
-// cycle of tanks, each above the next by the margin. Not inlined: the step
-// and the calibration's share one copy (flash), and only the safe state calls it.
+// channel not usable this step holds nothing. All three are held only while
+// the AO is more than m above the LA, whose liquid then runs into the LA
+// until the LA vents. Not inlined: the step and the calibration's share one
+// copy (flash), and only the safe state calls it.
 template <typename T>
 [[gnu::noinline]] std::uint8_t held_vents(const model::BenchPressures<T>& measured_gauge_pa, std::uint8_t usable_mask,
                                           T release_gauge_pa) {
