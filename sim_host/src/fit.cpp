@@ -375,10 +375,7 @@ FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const 
     at_path(file, key) = at_path(doc, key);
   }
   // What it was fitted for, in place of any the start had.
-  file.erase("targets");
-  for (int q = 0; q < kFitQuantityCount; ++q) {
-    if (targets.value[q]) file["targets"][fit_quantity_name(static_cast<FitQuantity>(q))] = *targets.value[q];
-  }
+  file["targets"] = targets_object(targets);
   outcome.scenario_file = std::move(file);
   return finish("");
 }

@@ -159,7 +159,7 @@ Options parse(int argc, char** argv) {
       try {
         o.fit = hmcl::sim::parse_fit_targets(args.value(true));
       } catch (const std::invalid_argument& e) {
-        usage_error(e.what());
+        usage_error(std::string("--fit: ") + e.what());
       }
     } else if (arg == "--fit-output") {
       o.fit_output = args.value();
@@ -670,12 +670,7 @@ int main(int argc, char** argv) {
     if (o.summary) command.push_back("--summary=" + *o.summary);
     if (scenario.targets.any()) {
       const std::string targets_path = scratch->path() + "/targets.json";
-      nlohmann::json targets;
-      for (int q = 0; q < hmcl::sim::kFitQuantityCount; ++q) {
-        const auto& value = scenario.targets.value[q];
-        if (value) targets[hmcl::sim::fit_quantity_name(static_cast<hmcl::sim::FitQuantity>(q))] = *value;
-      }
-      std::ofstream(targets_path) << targets.dump();
+      std::ofstream(targets_path) << hmcl::sim::targets_object(scenario.targets).dump();
       command.push_back("--targets=" + targets_path);
     }
     std::fflush(stdout);  // our lines before the plot's

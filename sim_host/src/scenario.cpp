@@ -116,29 +116,6 @@ Scenario Scenario::at_heart_rate(double bpm) const {
   return scenario_from_document(doc);
 }
 
-namespace {
-
-// `targets`: each key's value, 0 where none; the same checks as --fit's list.
-FitTargets parse_scenario_targets(const json& object) {
-  std::string list;
-  for (const auto& [key, value] : object.items()) {
-    if (value.get<double>() == 0.0) continue;
-    if (!list.empty()) list += ',';
-    list += key;
-    list += '=';
-    list += format_number(value.get<double>());
-  }
-  if (list.empty()) return {};
-  try {
-    return parse_fit_targets(list);
-  } catch (const std::invalid_argument& e) {
-    std::string why = e.what();
-    if (why.rfind("--fit: ", 0) == 0) why.erase(0, 7);
-    throw ConfigError("targets", "key 'targets': " + why + " (0: no target)");
-  }
-}
-
-}  // namespace
 
 Scenario scenario_from_document(const json& document) {
   using units::dyn_s_cm5_to_pa_s_m3;
@@ -340,7 +317,11 @@ Scenario scenario_from_document(const json& document) {
   }
 
   s.events = parse_events(r.array("events"), s);
-  s.targets = parse_scenario_targets(merged["targets"]);
+  try {
+    s.targets = targets_from_object(merged["targets"]);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("targets", "key 'targets': " + std::string(e.what()) + " (0: no target)");
+  }
   check_summary_window(s, s.heart_rate_bpm, "");
   for (std::size_t i = 0; i < s.sweep_heart_rates_bpm.size(); ++i) {
     check_summary_window(s, s.sweep_heart_rates_bpm[i],

@@ -7,6 +7,8 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace hmcl::sim {
 
 enum class FitQuantity { heart_rate_bpm, co_l_min, map_mmhg, sbp_mmhg, dbp_mmhg, systolic_fraction };
@@ -30,6 +32,11 @@ struct FitTargets {
 // part that is wrong (an unknown name, a malformed number, a target twice,
 // a value out of its range, SBP not above DBP, MAP not between them).
 FitTargets parse_fit_targets(const std::string& text);
+
+// A scenario's `targets` object ({"map_mmhg": 100, …}, 0: no target), with
+// the same checks; and back, the given targets only.
+FitTargets targets_from_object(const nlohmann::json& object);
+nlohmann::json targets_object(const FitTargets& targets);
 
 // The same list back ("heart_rate_bpm=70,co_l_min=5"); empty without targets.
 std::string targets_text(const FitTargets& targets);
