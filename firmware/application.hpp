@@ -191,9 +191,17 @@ class Application {
     (void)hw_.link.try_send(std::span<const std::uint8_t>{&delimiter, 1});
   }
 
-  // A fault record from the previous run, sent (reliably) from the next tick on.
-  void report_fault(const telemetry::FaultRecord& record) { frames_.queue_fault_record(record); }
-  void note_watchdog_reset() { sticky_status_ |= telemetry::status_bits::kWatchdogResetSeen; }
+  // A fault record from the previous run, sent (reliably) from the next tick
+  // on. The reset lost every latch of that run, so the controller latches
+  // unexpected_reset: nothing runs again before a clear_faults.
+  void report_fault(const telemetry::FaultRecord& record) {
+    frames_.queue_fault_record(record);
+    latch_unexpected_reset();
+  }
+  void note_watchdog_reset() {
+    sticky_status_ |= telemetry::status_bits::kWatchdogResetSeen;
+    latch_unexpected_reset();
+  }
 
   // For good (until reset): the controller is no longer stepped, the valves
   // are held safe, start and uploads are refused, and every ValveCommand and
@@ -355,7 +363,10 @@ class Application {
       ack.result = telemetry::CommandResult::unknown_command;
       return ack;
     }
-    if (instructions >= 0.0f && instructions <= kMaxStepLoadInstructions) {  // (false for NaN)
+    // A whole number of instructions (below 2^24, a float's integers are exact).
+    const bool whole = instructions >= 0.0f && instructions <= kMaxStepLoadInstructions &&  // (false for NaN)
+                       static_cast<float>(static_cast<std::uint32_t>(instructions)) == instructions;
+    if (whole) {
       step_load_instructions_ = static_cast<std::uint32_t>(instructions);
     } else {
       ack.result = telemetry::CommandResult::rejected_out_of_range;
@@ -409,6 +420,16 @@ class Application {
         use_configuration(controller_config_, upload_.crc_of(controller_config_), config_.config_status_bits);
       }
     }
+  }
+
+  void latch_unexpected_reset() {
+    if constexpr (LatchesFaults<Ctl>) Ctl::latch_fault(state_, safety::faults::kUnexpectedReset);
+  }
+
+  // The board's built-in default is a simulation's configuration, not this
+  // bench's: nothing is driven on it until a configuration is uploaded or saved.
+  bool on_built_in_default() const {
+    return (config_.config_status_bits & telemetry::status_bits::kConfigFallback) != 0;
   }
 
   static std::uint8_t held_vents(const ControllerOutputs& outputs) {
@@ -569,6 +590,9 @@ class Application {
       ack.value = float(counters_.configs_persisted);
     } else if (command.command == telemetry::CommandCode::test_step_load) {
       ack = take_step_load(command.value);
+    } else if ((command.command == telemetry::CommandCode::start ||
+                command.command == telemetry::CommandCode::calibrate) && on_built_in_default()) {
+      ack.result = telemetry::CommandResult::rejected_no_configuration;
     } else {
       const auto reply = Ctl::apply_command(state_, controller_config_, command.command, command.value);
       ack.result = reply.result;
@@ -603,9 +627,14 @@ class Application {
   }
 
   // save_config: the configuration in effect (uploaded, calibrated or
-  // booted), re-encoded, to the flash slot the next boot reads. Only while
-  // stopped: a sector erase stalls the core for seconds (the board's
-  // store_configuration), which a run or a calibration cannot wait through.
+  // booted), re-encoded, to the flash slot the next boot reads. A sector
+  // erase stalls the core for seconds (the board's store_configuration) with
+  // no supervision and the valves at their last codes, so only on a bench
+  // left safe without it: stopped, nothing latched, every cushion vented
+  // (control::cushions_vented). With every cushion within 5 mmHg of
+  // atmospheric nothing drives liquid between the tanks but their heads, and
+  // a vent the safe state holds (ordered venting) holds on noise: a vented
+  // tank's cushion reads above 0 half the time.
   [[gnu::noinline, gnu::cold]] telemetry::CommandResult save_configuration() {
     if constexpr (kAcceptsConfigUploads) {
       if (Ctl::running(state_)) {
@@ -615,9 +644,14 @@ class Application {
         return telemetry::CommandResult::rejected_while_running;
       }
       if (persistence_.store == nullptr) return telemetry::CommandResult::rejected_no_storage;
+      if (last_fault_code_ != telemetry::kFaultCodeNone) return telemetry::CommandResult::rejected_while_faulted;
+      if (!Ctl::cushions_vented(state_)) return telemetry::CommandResult::rejected_not_at_rest;
       (void)upload_.crc_of(controller_config_);  // leaves the blob staged
       if (persistence_.store(persistence_.context, upload_.staged_blob())) {
         ++counters_.configs_persisted;
+        // In flash now: the next boot reads it, and this one may run on it.
+        config_.config_status_bits =
+            static_cast<std::uint16_t>(config_.config_status_bits & ~telemetry::status_bits::kConfigFallback);
         return telemetry::CommandResult::ok;
       }
       ++counters_.config_persist_failures;

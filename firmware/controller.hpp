@@ -7,6 +7,7 @@
 
 #include <array>
 #include <concepts>
+#include <utility>
 #include <cstdint>
 #include <span>
 
@@ -79,7 +80,9 @@ concept LatchesFaults = Controller<C> && requires(typename C::State& state, std:
 // only the blob of its own, docs/formats.md, "Logs"). reconfigure() starts
 // the state over with a new configuration but keeps latched faults latched
 // (only clear_faults clears them). sensor_calibration() is the counts -> Pa
-// line the configuration holds, for the gauge pressures in Telemetry.
+// line the configuration holds, for the gauge pressures in Telemetry;
+// cushions_vented() whether the last sample read every cushion vented (a
+// flash write waits for it: save_config).
 template <typename C>
 concept AcceptsConfigBlob =
     Controller<C> && requires(std::span<const std::uint8_t> blob, const config::BoardConstraints& board,
@@ -88,6 +91,7 @@ concept AcceptsConfigBlob =
       { C::decode_config(blob, board, active, decoded) } -> std::same_as<config::DecodeResult>;
       C::reconfigure(state, active);
       { C::sensor_calibration(active) } -> std::convertible_to<io::SensorCalibration<float>>;
+      { C::cushions_vented(std::as_const(state)) } -> std::same_as<bool>;
     };
 
 // Optional: a controller that calibrates its transducers on a command

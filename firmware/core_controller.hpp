@@ -38,6 +38,7 @@ struct CoreController {
   static bool running(const State& state) { return state.running || state.calibration.active(); }
   static bool take_calibration(State& state, Config& config) { return control::take_calibration(state, config); }
   static bool calibration_active(const State& state) { return state.calibration.active(); }
+  static bool cushions_vented(const State& state) { return control::cushions_vented(state); }
   static telemetry::CalibrationReport calibration_report(const State& state) {
     return calibration::report_frame(state.calibration.report());
   }

@@ -117,11 +117,44 @@ TEST(ControlStep, AMissingSensorLatchesAFaultAndTheSafeState) {
   expect_safe(out);
   EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::start, 0.0f).result,
             CommandResult::rejected_while_faulted);
-  // ...clear_faults does, once the condition is gone.
-  control::apply_command(b.state, b.config, CommandCode::clear_faults, 0.0f);
+  // ...nor does clear_faults until the channel has been good for a run of
+  // max_missing_steps samples (the ack names what stays latched)...
+  for (int k = 2; k < b.config.safety.max_missing_steps; ++k) out = b.step();  // good for max − 1 samples
+  const auto kept = control::apply_command(b.state, b.config, CommandCode::clear_faults, 0.0f);
+  EXPECT_EQ(kept.result, CommandResult::rejected_cause_persists) << "good for one sample less than the run";
+  EXPECT_EQ(kept.value_in_effect, float(safety::faults::kSensorMissing));
+  out = b.step();
+  expect_safe(out);
+  EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::start, 0.0f).result,
+            CommandResult::rejected_while_faulted);
+  // ...and then it does.
+  EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::clear_faults, 0.0f).result, CommandResult::ok);
   out = b.step();
   EXPECT_EQ(out.fault_code, 0);
   EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::start, 0.0f).result, CommandResult::ok);
+}
+
+// A channel gone for good: clear_faults keeps sensor_missing latched, however
+// often it is sent, and the valves stay safe (a clear used to restart the
+// run, and the controller drove for max_missing_steps periods blind).
+TEST(ControlStep, AClearedFaultWhoseCauseStaysKeepsTheValvesSafe) {
+  Bench b;
+  b.step();
+  control::apply_command(b.state, b.config, CommandCode::start, 0.0f);
+  auto sample = test::sample_of(b.config, b.x);
+  sample.valid_mask = layout::kAllChannelsMask & ~(1u << model::kLvPressure);
+  control::ValveOutputs<float> out;
+  for (int k = 0; k <= b.config.safety.max_missing_steps; ++k) out = b.step_with(sample);
+  ASSERT_TRUE(out.fault_code & safety::faults::kSensorMissing);
+  for (int k = 0; k < 200; ++k) {
+    EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::clear_faults, 0.0f).result,
+              CommandResult::rejected_cause_persists);
+    EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::start, 0.0f).result,
+              CommandResult::rejected_while_faulted);
+    out = b.step_with(sample);
+    ASSERT_TRUE(out.fault_code & safety::faults::kSensorMissing) << "period " << k;
+    expect_safe(out);
+  }
 }
 
 // A filter that diverged would latch the same fault again at once; after
@@ -145,11 +178,24 @@ TEST(ControlStep, ClearFaultsRestartsAFilterThatDiverged) {
 TEST(ControlStep, AP1TargetAboveTheCompressorIsRefused) {
   Bench b;
   b.config.safety.max_balance_gauge_pa = float(units::mmhg_to_pa(2000.0));
+  b.config.safety.max_tank_gauge_pa = float(units::mmhg_to_pa(2000.0));
   const float compressor_mmhg =
       float(units::pa_to_mmhg(b.config.bench.compressor_pressure_pa - b.config.bench.atmospheric_pressure_pa));
   EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::set_p1_ref_mmhg, compressor_mmhg + 1.0f).result,
             CommandResult::rejected_out_of_range);
   EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::set_p1_ref_mmhg, compressor_mmhg - 10.0f).result,
+            CommandResult::ok);
+}
+
+// No inlet feeds a tank from above its limit: P1_ref stays below it, at it
+// refused, one float below taken.
+TEST(ControlStep, AP1TargetAtTheTankLimitIsRefused) {
+  Bench b;
+  b.config.safety.max_tank_gauge_pa = float(units::mmhg_to_pa(200.0));
+  const float limit_mmhg = float(units::pa_to_mmhg(b.config.safety.max_tank_gauge_pa));
+  EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::set_p1_ref_mmhg, limit_mmhg + 0.01f).result,
+            CommandResult::rejected_out_of_range);
+  EXPECT_EQ(control::apply_command(b.state, b.config, CommandCode::set_p1_ref_mmhg, limit_mmhg - 0.01f).result,
             CommandResult::ok);
 }
 
@@ -162,6 +208,34 @@ TEST(ControlStep, OverpressureLatchesImmediately) {
   const auto out = control::step(b.state, b.config, sample);
   EXPECT_TRUE(out.fault_code & safety::faults::kOverpressure);
   expect_safe(out);
+}
+
+// A reading at the top rail is above the range, so above the limit however
+// close the limit lies to the rail: overpressure (supply_overpressure on P1)
+// at once, on every channel; one code below the rail is a measurement.
+TEST(ControlStep, AReadingAtTheTopRailLatchesOverpressureAtOnceOnEveryChannel) {
+  for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
+    Bench b;
+    b.step();
+    auto sample = test::sample_of(b.config, b.x);
+    sample.counts[ch] = b.config.sensors.full_scale_counts;
+    const auto out = control::step(b.state, b.config, sample);
+    const std::uint16_t expected = ch == model::kBalancePressure ? safety::faults::kSupplyOverpressure
+                                                                 : safety::faults::kOverpressure;
+    EXPECT_EQ(out.fault_code & (safety::faults::kOverpressure | safety::faults::kSupplyOverpressure), expected)
+        << "channel " << ch;
+    expect_safe(out);
+    Bench below;
+    below.config.safety.max_tank_gauge_pa = below.config.sensors.gauge_pa(ch, std::uint16_t(below.config.sensors.full_scale_counts - 1));
+    below.config.safety.max_balance_gauge_pa = below.config.safety.max_tank_gauge_pa;
+    below.step();
+    auto just_below = test::sample_of(below.config, below.x);
+    just_below.counts[ch] = std::uint16_t(below.config.sensors.full_scale_counts - 1);
+    EXPECT_EQ(control::step(below.state, below.config, just_below).fault_code &
+                  (safety::faults::kOverpressure | safety::faults::kSupplyOverpressure),
+              0)
+        << "channel " << ch << ": one code below the rail, at the limit";
+  }
 }
 
 // A sensor stuck 40 mmHg high: the filter cannot explain it with the others,

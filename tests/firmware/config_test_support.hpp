@@ -13,6 +13,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "hmcl/config/config_slots.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/sim/control_config.hpp"
 #include "hmcl/sim/scenario.hpp"
@@ -46,6 +47,15 @@ inline Blob encode_blob_unchecked(const config::Config& c) {
   Blob blob(config::kBlobSize);
   (void)config::detail::encode_unchecked(c, blob);
   return blob;
+}
+
+// A flash slot holding `blob`, as save_config writes it. A board booted on
+// its built-in default alone is locked out of start and calibrate; one booted
+// on a slot runs.
+inline Blob saved_slot(std::span<const std::uint8_t> blob, std::uint32_t sequence = 1) {
+  Blob slot(config::kSlotSize, 0xFF);
+  EXPECT_TRUE(config::encode_slot(sequence, blob, slot));
+  return slot;
 }
 
 // Recomputes the CRC of a blob whose bytes a test changed.

@@ -38,7 +38,9 @@ class FirmwareApplicationDrive final : public sim::Drive {
   using App = Fakes<CoreController<float>>::App;
 
   FirmwareApplicationDrive() : app_(fakes_.hardware(), control::ControlConfig<float>{}, application_config()) {
-    boot_ = load_boot_configuration(app_, {}, {}, board::kDefaultConfigBlob, board::kConfigConstraints);
+    // As a lab's board: the configuration saved to a slot (the built-in
+    // default alone is not driven).
+    boot_ = load_boot_configuration(app_, slot_, {}, board::kDefaultConfigBlob, board::kConfigConstraints);
     app_.begin();
   }
 
@@ -87,6 +89,7 @@ class FirmwareApplicationDrive final : public sim::Drive {
   }
 
   Fakes<CoreController<float>> fakes_;
+  Blob slot_ = saved_slot(board::kDefaultConfigBlob);
   App app_;
   config::ConfigSelection boot_;
   int iterations_missed_ = 0;
@@ -122,7 +125,7 @@ TEST(ApplicationOnPlant, PvScenarioMatchesHmclSimsOwnFloatRun) {
   const ScratchFolder scratch;
 
   FirmwareApplicationDrive firmware;
-  ASSERT_EQ(firmware.boot().source, config::ConfigSource::built_in_defaults);
+  ASSERT_EQ(firmware.boot().source, config::ConfigSource::slot_a);
   sim::RunOutputs firmware_outputs;
   firmware_outputs.csv_path = scratch.file("application.csv");
   const sim::RunSummary on_fakes = sim::run_scenario(load_named_scenario("pv"), firmware_outputs, firmware);

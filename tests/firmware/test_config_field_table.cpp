@@ -139,45 +139,62 @@ TEST(ConfigFieldTable, SiBoundsAreTheKeyRangesConverted) {
   EXPECT_FLOAT_EQ(resistance.hi, float(1.0e6 * 1.0e5));
 }
 
-// A format-2 blob (what boards and logs before format 3 hold) still decodes:
-// the format-3 field takes its default; the same blob relabelled as format 3
-// is refused by its length.
-TEST(ConfigFieldTable, OlderFormatDecodesWithNewFieldsAtTheirDefaults) {
-  config::Config c = hmcl::firmware::testing::pv_config();
-  c.ekf.disagreement_gate_factor = 7.0f;
-  c.reference.shape = hmcl::control::ReferenceShape::physiological;
+// The blob of `c` in an older format: the same payload without the fields
+// newer than it.
+std::vector<std::uint8_t> older_blob(const config::Config& c, std::uint16_t format) {
   std::array<std::uint8_t, config::kBlobSize> current{};
-  ASSERT_TRUE(config::encode(c, current).ok());
-
-  // The format-2 blob of c: the same payload without the format-3 field.
-  const std::size_t size2 = config::blob_size(2);
-  std::vector<std::uint8_t> older(current.begin(), current.begin() + static_cast<long>(size2) - 2);
-  older[4] = 2;
-  older[6] = static_cast<std::uint8_t>(size2);
-  older[7] = static_cast<std::uint8_t>(size2 >> 8);
+  EXPECT_TRUE(config::encode(c, current).ok());
+  const std::size_t size = config::blob_size(format);
+  std::vector<std::uint8_t> older(current.begin(), current.begin() + static_cast<long>(size) - 2);
+  older[4] = static_cast<std::uint8_t>(format);
+  older[6] = static_cast<std::uint8_t>(size);
+  older[7] = static_cast<std::uint8_t>(size >> 8);
   const std::uint16_t crc = hmcl::telemetry::crc16::compute(older);
   older.push_back(static_cast<std::uint8_t>(crc));
   older.push_back(static_cast<std::uint8_t>(crc >> 8));
+  return older;
+}
+
+// A format-4 blob still decodes, the fields of formats 5 and 6 at their
+// defaults; the same blob relabelled as another format is refused by its length.
+TEST(ConfigFieldTable, OlderFormatDecodesWithNewFieldsAtTheirDefaults) {
+  config::Config c = hmcl::firmware::testing::pv_config();
+  c.ekf.disagreement_gate_factor = 7.0f;
+  c.safety.max_frozen_steps = 40;
+  c.reference.shape = hmcl::control::ReferenceShape::physiological;
+  std::vector<std::uint8_t> older = older_blob(c, 4);
 
   config::Config decoded{};
   const auto result = config::decode(older, decoded);
   ASSERT_TRUE(result.ok()) << config::to_string(result.error.field);
-  EXPECT_EQ(decoded.ekf.disagreement_gate_factor, 3.0f) << "not carried by format 2: the table's default";
-  EXPECT_EQ(decoded.calibration.total_fill_m3, 0.0f) << "format 4's: no stated fill";
-  EXPECT_EQ(decoded.reference.shape, hmcl::control::ReferenceShape::half_cosine) << "format 5's: Table 2's beat";
-  // Every field newer than format 2 at the table's default, the rest c's.
+  EXPECT_EQ(decoded.ekf.disagreement_gate_factor, 7.0f) << "format 3's, carried";
+  EXPECT_EQ(decoded.safety.max_frozen_steps, 20) << "not carried by format 4: the table's default";
+  EXPECT_EQ(decoded.reference.shape, hmcl::control::ReferenceShape::half_cosine) << "format 6's: Table 2's beat";
+  // Every field newer than format 4 at the table's default, the rest c's.
   config::Config expected = c;
   config::visit_fields(
       [](config::Field field, std::uint8_t, auto& value) {
-        if (!config::carried_in(field, 2)) config::detail::set_default(field, value);
+        if (!config::carried_in(field, 4)) config::detail::set_default(field, value);
       },
       expected);
   EXPECT_TRUE(hmcl::firmware::testing::same_bits(decoded, expected));
 
-  older[4] = 3;  // claims format 3 with format 2's length
+  older[4] = 5;  // claims format 5 with format 4's length
   EXPECT_EQ(config::decode(older, decoded).error.error, config::BlobError::bad_length);
   older[4] = 1;
   EXPECT_EQ(config::decode(older, decoded).error.error, config::BlobError::unsupported_format_version);
+}
+
+// Formats 2 and 3 predate the stated fill (format 4): without it the liquid
+// balance would not run, so such a blob is refused, naming the field.
+TEST(ConfigFieldTable, ABlobFromBeforeTheStatedFillIsRefused) {
+  const config::Config c = hmcl::firmware::testing::pv_config();
+  for (std::uint16_t format : {std::uint16_t{2}, std::uint16_t{3}}) {
+    config::Config decoded{};
+    const auto result = config::decode(older_blob(c, format), decoded);
+    EXPECT_EQ(result.error, (config::DecodeError{config::BlobError::out_of_range, config::Field::calibration_total_fill_m3, 0}))
+        << "format " << format;
+  }
 }
 
 }  // namespace

@@ -229,6 +229,11 @@ TEST(ConfigStore, APowerCutAtAnyByteBootsTheOldConfigurationOrTheNewNeverTheDefa
   cut_everywhere(two_slots, c.third, crc_of(c.second), crc_of(c.third), config::ConfigSource::slot_b);
 }
 
+// Gauge P1 150 mmHg; every cushion at code 256 (0.005 mmHg), each bottom the
+// head of the pv fill above it (LV 119.3, AO 298.3, LA 500.6 ml: the stated
+// 918.6 ml within 0.4 ml, so the liquid balance holds).
+constexpr hal::PressureCounts kVentedCounts{2184, 256, 312, 256, 312, 256, 303};
+
 // An application wired to a flash model the way main.cpp wires the board's
 // slots, uploading and commanding as a host does.
 struct PersistingRig {
@@ -241,6 +246,11 @@ struct PersistingRig {
             return application;
           }()};
   std::uint32_t host_sequence = 1;
+  // What the converters read each period: the bench at rest with every
+  // cushion vented (0.07 mmHg below atmospheric, the heads of the pv fill),
+  // flickering by a code as a converter with noise does.
+  hal::PressureCounts counts = kVentedCounts;
+  std::uint32_t periods = 0;
 
   explicit PersistingRig(bool with_storage = true) {
     (void)load_boot_configuration(app, flash.slot_bytes(0), flash.slot_bytes(1), configurations().defaults, kBoard);
@@ -260,8 +270,14 @@ struct PersistingRig {
     std::array<std::uint8_t, telemetry::kMaxFrameSize> frame{};
     const auto encoded = telemetry::encode(message, host_sequence++, frame);
     fakes.link.inject(std::span<const std::uint8_t>{frame}.first(encoded.size));
-    fakes.tick.fire();
-    app.poll();
+    period();
+    period();
+  }
+
+  void period() {
+    hal::PressureCounts flickering = counts;
+    for (auto& c : flickering) c = static_cast<std::uint16_t>(c + (periods++ & 1u));
+    fakes.adc.publish(flickering);
     fakes.tick.fire();
     app.poll();
   }
@@ -316,12 +332,13 @@ TEST(ConfigStore, SaveConfigWritesTheBootedConfigurationByteForByte) {
 
 TEST(ConfigStore, SaveConfigIsRefusedWhileRunningAndWithoutStorage) {
   PersistingRig rig;
-  hal::PressureCounts resting{2184, 109, 169, 955, 1016, 246, 296};
-  rig.fakes.adc.publish(resting);
+  // Saved, the configuration is this bench's: start is taken.
+  ASSERT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok);
+  const int erases = rig.flash.erases();
   ASSERT_EQ(rig.command(telemetry::CommandCode::start).result, telemetry::CommandResult::ok);
   const telemetry::CommandAck running = rig.command(telemetry::CommandCode::save_config);
   EXPECT_EQ(running.result, telemetry::CommandResult::rejected_while_running);
-  EXPECT_EQ(rig.flash.erases(), 0) << "no erase may stall a run";
+  EXPECT_EQ(rig.flash.erases(), erases) << "no erase may stall a run";
   ASSERT_EQ(rig.command(telemetry::CommandCode::stop).result, telemetry::CommandResult::ok);
   EXPECT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok);
 
@@ -348,6 +365,46 @@ TEST(ConfigStore, AFailedSaveIsReportedAndTheSlotInEffectStays) {
   EXPECT_EQ(selection.source, config::ConfigSource::slot_a);
   EXPECT_EQ(selection.config_crc, crc_of(c.defaults));
   EXPECT_EQ(rig.app.config_crc(), crc_of(c.second)) << "the upload still runs until reset";
+}
+
+// A save stalls the core for seconds with no supervision: refused with a
+// fault latched, and while any cushion reads more than 5 mmHg above
+// atmospheric (each tank's, on both sides of the bound); nothing erased.
+TEST(ConfigStore, SaveConfigIsRefusedUnlessTheBenchIsVentedAndNothingIsLatched) {
+  {
+    PersistingRig rig;
+    rig.counts[layout::kLvPressure] = 4095;  // a railed channel: overpressure and, for a run, missing
+    rig.period();
+    ASSERT_NE(rig.app.controller_state().supervisor.latched, 0u);
+    EXPECT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::rejected_while_faulted);
+    EXPECT_EQ(rig.flash.erases(), 0);
+  }
+  // Code 319 reads 4.93 mmHg, 320 5.01 (the board's line: -20 mmHg at 0, 320 over 4095);
+  // the flicker adds one code every other period, so the bound is met at 318.
+  // The bottom keeps its head above the cushion.
+  for (int tank = 0; tank < 3; ++tank) {
+    const int gas = model::tank_gas_index(tank), bottom = model::tank_liquid_index(tank);
+    PersistingRig inside;
+    inside.counts[std::size_t(gas)] = 318;
+    inside.counts[std::size_t(bottom)] = std::uint16_t(kVentedCounts[std::size_t(bottom)] + 318 - 256);
+    EXPECT_EQ(inside.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok) << "tank " << tank;
+    PersistingRig outside;
+    outside.counts[std::size_t(gas)] = 320;
+    outside.counts[std::size_t(bottom)] = std::uint16_t(kVentedCounts[std::size_t(bottom)] + 320 - 256);
+    EXPECT_EQ(outside.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::rejected_not_at_rest)
+        << "tank " << tank;
+    EXPECT_EQ(outside.flash.erases(), 0);
+  }
+}
+
+// A board on its built-in default is locked out of start until it saves
+// (or is sent) a configuration; a saved one runs.
+TEST(ConfigStore, SavingTheBuiltInDefaultReleasesStart) {
+  PersistingRig rig;
+  EXPECT_EQ(rig.command(telemetry::CommandCode::start).result, telemetry::CommandResult::rejected_no_configuration);
+  ASSERT_EQ(rig.command(telemetry::CommandCode::save_config).result, telemetry::CommandResult::ok);
+  EXPECT_EQ(rig.app.config_status_bits() & telemetry::status_bits::kConfigFallback, 0u);
+  EXPECT_EQ(rig.command(telemetry::CommandCode::start).result, telemetry::CommandResult::ok);
 }
 
 }  // namespace

@@ -178,14 +178,37 @@ TEST(ConfigBoot, WithoutAnyValidConfigurationTheBoardHoldsTheSafeStateForGood) {
   EXPECT_EQ(rig.watchdog.feeds(), 22) << "the loop itself is healthy: it keeps feeding the watchdog";
 }
 
-TEST(ConfigBoot, DefaultConfigurationStartsAndDrivesTheValves) {
+// The built-in default is a simulation's configuration: a board with no
+// valid slot does not start or calibrate on it (the valves stay safe) until
+// a configuration is uploaded; one booted on a saved slot runs.
+TEST(ConfigBoot, TheBuiltInDefaultIsNotDrivenUntilAConfigurationIsUploadedOrSaved) {
   CoreRig rig;
-  rig.period();  // the estimator initialises on the first sample
+  rig.period();
+  for (CommandCode refused : {CommandCode::start, CommandCode::calibrate}) {
+    (void)rig.take_sent();
+    rig.send_command(refused);
+    rig.period();
+    rig.period();
+    const auto acks = messages_of<telemetry::CommandAck>(rig.take_sent());
+    ASSERT_EQ(acks.size(), 1u);
+    EXPECT_EQ(acks[0].result, telemetry::CommandResult::rejected_no_configuration) << to_string(refused);
+    EXPECT_FALSE(rig.app.running());
+    EXPECT_EQ(rig.valves.applied(), board::kSafeValveCodes);
+  }
+  const auto acks = rig.upload(Blob(board::kDefaultConfigBlob.begin(), board::kDefaultConfigBlob.end()));
+  ASSERT_EQ(acks.back().result, ConfigResult::applied);
   rig.send_command(CommandCode::start);
   rig.period();
-  ASSERT_TRUE(rig.app.running());
-  rig.period();
-  EXPECT_NE(rig.valves.applied(), board::kSafeValveCodes) << "the controller's codes reach the valves";
+  EXPECT_TRUE(rig.app.running()) << "the same configuration, uploaded";
+
+  CoreRig saved{board::kDefaultConfigBlob, saved_slot(board::kDefaultConfigBlob)};
+  ASSERT_EQ(saved.boot.source, config::ConfigSource::slot_a);
+  saved.period();  // the estimator initialises on the first sample
+  saved.send_command(CommandCode::start);
+  saved.period();
+  ASSERT_TRUE(saved.app.running());
+  saved.period();
+  EXPECT_NE(saved.valves.applied(), board::kSafeValveCodes) << "the controller's codes reach the valves";
 }
 
 // At the pv scenario's initial pressures the AO is above the LA and the LA
@@ -212,7 +235,7 @@ TEST(ConfigBoot, TheCoresHeldVentsReachTheValvesAndTheValveCommand) {
 }
 
 TEST(ConfigBoot, TelemetryCarriesTheCoreControllersEstimates) {
-  CoreRig rig;
+  CoreRig rig{board::kDefaultConfigBlob, saved_slot(board::kDefaultConfigBlob)};
   for (int i = 0; i < 10; ++i) rig.period();
   auto telemetry_frames = messages_of<telemetry::Telemetry>(rig.take_sent());
   ASSERT_EQ(telemetry_frames.size(), 1u);
@@ -319,7 +342,7 @@ TEST(ConfigUpload, CorruptedBlobIsRejectedAsCrcMismatch) {
 }
 
 TEST(ConfigUpload, NotWhileRunning) {
-  CoreRig rig;
+  CoreRig rig{board::kDefaultConfigBlob, saved_slot(board::kDefaultConfigBlob)};
   rig.period();
   rig.send_command(CommandCode::start);
   rig.period();
@@ -406,7 +429,7 @@ TEST(ConfigUpload, ControllerWithoutBlobConfigurationSaysNotSupported) {
 // upload starts the controller over with the new configuration, but does not
 // clear the fault (it once did: the reset took the latch with it).
 TEST(ConfigUpload, LatchedFaultStaysLatchedThroughAnUpload) {
-  CoreRig rig;
+  CoreRig rig{board::kDefaultConfigBlob, saved_slot(board::kDefaultConfigBlob)};
   rig.period();
   rig.send_command(CommandCode::start);
   rig.period();
@@ -440,6 +463,36 @@ TEST(ConfigUpload, LatchedFaultStaysLatchedThroughAnUpload) {
   rig.send_command(CommandCode::start);
   rig.period();
   EXPECT_TRUE(rig.app.running()) << "after clear_faults, with the condition gone, the new configuration runs";
+}
+
+// A reset (watchdog, CPU fault) lost the latches of the run before it: the
+// board comes up with unexpected_reset latched, refusing start until a
+// clear_faults, which clears it.
+TEST(ConfigBoot, AResetFromAFaultOrTheWatchdogNeedsClearFaultsBeforeARun) {
+  for (const bool watchdog : {false, true}) {
+    CoreRig rig{board::kDefaultConfigBlob, saved_slot(board::kDefaultConfigBlob)};
+    if (watchdog) {
+      rig.app.note_watchdog_reset();
+    } else {
+      rig.app.report_fault(telemetry::FaultRecord{});
+    }
+    rig.period();
+    const auto command = [&](CommandCode code) {
+      (void)rig.take_sent();
+      rig.send_command(code);
+      rig.period();
+      rig.period();
+      const auto acks = messages_of<telemetry::CommandAck>(rig.take_sent());
+      EXPECT_EQ(acks.size(), 1u);
+      return acks.empty() ? telemetry::CommandResult::ok : acks.back().result;
+    };
+    EXPECT_EQ(rig.app.controller_state().supervisor.latched, safety::faults::kUnexpectedReset);
+    EXPECT_EQ(command(CommandCode::start), telemetry::CommandResult::rejected_while_faulted) << watchdog;
+    EXPECT_FALSE(rig.app.running());
+    EXPECT_EQ(command(CommandCode::clear_faults), telemetry::CommandResult::ok);
+    EXPECT_EQ(command(CommandCode::start), telemetry::CommandResult::ok);
+    EXPECT_TRUE(rig.app.running());
+  }
 }
 
 }  // namespace

@@ -346,7 +346,8 @@ TEST(LockstepDrive, TheTargetResynchronisesAfterGarbageFromTheHost) {
 TEST(LockstepApplication, ValveCommandEchoesTheSampleSequenceAndAnswersAtOnce) {
   Fakes<CoreController<float>> fakes;
   Fakes<CoreController<float>>::App app(fakes.hardware(), control::ControlConfig<float>{}, lockstep_config());
-  (void)load_boot_configuration(app, {}, {}, boards::stm32f746g_disco::kDefaultConfigBlob,
+  const auto slot = saved_slot(boards::stm32f746g_disco::kDefaultConfigBlob);
+  (void)load_boot_configuration(app, slot, {}, boards::stm32f746g_disco::kDefaultConfigBlob,
                                 qemu_board::kConfigConstraints);
   app.begin();
   EXPECT_FALSE(app.poll());  // nothing received: no period, but the Hello goes out

@@ -56,15 +56,27 @@ TEST(Application, ThreeLatePeriodsWithinEightLatchTheOverrunFaultTwoDoNot) {
   run_periods(rig, 2, true);
   run_periods(rig, 5, false);
   EXPECT_EQ(rig.app.controller_state().latched, 0);
+  rig.link.clear_sent();
   run_periods(rig, 1, true);
   EXPECT_EQ(rig.app.controller_state().latched, kOverrunFault) << "the third late period within eight latches";
+  // On the tick loop a period is known to be late only after its frames are
+  // queued (the tick came during them): its own frame says nothing of it
+  // (docs/safety.md, "Late steps: which frame says it").
+  auto frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].status & status::kOverrun, 0);
+  EXPECT_EQ(frames[0].fault_code, 0);
+  EXPECT_NE(frames[0].status & status::kRunning, 0) << "it drove the valves";
+  rig.link.clear_sent();
   run_periods(rig, 1, false);
   EXPECT_FALSE(rig.app.running()) << "the latch ends the run";
   EXPECT_EQ(rig.valves.applied(), boards::stm32f746g_disco::kSafeValveCodes);
-  const auto frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
-  ASSERT_FALSE(frames.empty());
-  EXPECT_EQ(frames.back().fault_code & kOverrunFault, kOverrunFault);
-  EXPECT_NE(frames.back().status & status::kSafeState, 0);
+  // The next period's frame: the overrun bit of the late one, the fault, the safe state.
+  frames = messages_of<telemetry::ValveCommand>(rig.sent_messages());
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_NE(frames[0].status & status::kOverrun, 0);
+  EXPECT_EQ(frames[0].fault_code & kOverrunFault, kOverrunFault);
+  EXPECT_NE(frames[0].status & status::kSafeState, 0);
 
   // On time again, the latch stays until clear_faults.
   run_periods(rig, 8, false);
@@ -172,10 +184,15 @@ TEST(Application, ALockstepStepPastItsDeadlineIsLateAndThreeInARowLatch) {
   const auto second = rig.period();
   EXPECT_EQ(second.fault_code, 0);
   EXPECT_EQ(rig.app.controller_state().latched, 0) << "two late steps are only flagged";
-  (void)rig.period();
+  // The third late step's own frame says it was late, and what it drove;
+  // the latch acts from the next step, whose frame is the first safe one.
+  const auto third = rig.period();
+  EXPECT_NE(third.status & status::kOverrun, 0);
+  EXPECT_EQ(third.fault_code, 0);
   EXPECT_EQ(rig.app.controller_state().latched, kOverrunFault) << "latched after the third";
   const auto after = rig.period();
   EXPECT_EQ(after.fault_code & kOverrunFault, kOverrunFault);
+  EXPECT_NE(after.status & status::kSafeState, 0);
   EXPECT_EQ(rig.app.counters().overruns, 4u);
   EXPECT_EQ(rig.watchdog.feeds(), 5) << "a late step does not feed the watchdog";
 }
@@ -184,7 +201,7 @@ TEST(Application, TheStepLoadTakesItsRangeAndOnlyWhereTheBoardHasTheHook) {
   LockstepLoadRig rig;
   EXPECT_EQ(rig.command(CommandCode::test_step_load, 1.0e6f).result, CommandResult::ok);
   const float refused[] = {-1.0f, std::nextafter(1.0e6f, 2.0e6f), std::numeric_limits<float>::quiet_NaN(),
-                           std::numeric_limits<float>::infinity()};
+                           std::numeric_limits<float>::infinity(), 0.5f, 1000.25f};
   for (float value : refused) {
     const auto ack = rig.command(CommandCode::test_step_load, value);
     EXPECT_EQ(ack.result, CommandResult::rejected_out_of_range) << value;

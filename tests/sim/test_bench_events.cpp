@@ -24,19 +24,15 @@ sim::Scenario pv_with(std::vector<std::string> overrides) {
   return sim::load_scenario(request);
 }
 
-// A 10 ml/s liquid leak from the LV tank from 1 s, the controller not told:
-// it outruns what the loop can refill through the mitral valve, and the LV
-// tank runs dry (≈ 11 s) — with the liquid balance
-// as good as off (a 10 l tolerance), which would fault first (docs/control.md
-// §9, SensorCrossChecks.*): here the point is that the summary says what the
-// plant did whatever the controller believed. (A −2 mmHg offset on P_LV,g
-// drained it too, but the gas balance latches that now, docs/control.md §7.)
-const std::string kDryingLeak = R"(events=[{"t_s": 1, "set": "fault.liquid_leak_ml_per_s[0]", "value": 10}])";
-const std::string kNoLiquidBalance = "safety.max_fill_error_ml=10000";
+// A 40 ml/s liquid leak from the LV tank from 1 s, the controller not told:
+// the liquid balance latches at 1.9 s (docs/control.md §9) and the safe state
+// stops driving, but no valve stops a leak: the LV tank runs dry at ≈ 6.5 s.
+// The summary says what the plant did, whatever the controller believed.
+const std::string kDryingLeak = R"(events=[{"t_s": 1, "set": "fault.liquid_leak_ml_per_s[0]", "value": 40}])";
 
 TEST(BenchEvents, ATankThatRunsDryIsReportedInTheSummaryAndTheCsv) {
   const auto csv = std::filesystem::temp_directory_path() / ("hmcl-bench-events-" + std::to_string(::getpid()) + ".csv");
-  const sim::RunSummary r = sim::run_scenario(pv_with({kDryingLeak, kNoLiquidBalance}), {csv.string(), true});
+  const sim::RunSummary r = sim::run_scenario(pv_with({kDryingLeak}), {csv.string(), true});
   EXPECT_GT(r.tank_dry_periods[0], 100) << "the LV tank";
   EXPECT_EQ(r.tank_dry_periods[1], 0);
   EXPECT_EQ(r.tank_dry_periods[2], 0);
@@ -66,8 +62,8 @@ TEST(BenchEvents, NoneOnTheConfiguredBench) {
 }
 
 TEST(BenchEvents, TheConsoleSaysWhichTankRanDry) {
-  const auto run = test::run_tool("hmcl-sim", "--scenario pv --set '" + kDryingLeak + "' --set " + kNoLiquidBalance);
-  EXPECT_EQ(run.exit_code, 0) << run.output;
+  const auto run = test::run_tool("hmcl-sim", "--scenario pv --set '" + kDryingLeak + "'");
+  EXPECT_EQ(run.exit_code, 5) << "the leak latched liquid_imbalance first: " << run.output;
   EXPECT_NE(run.output.find("BENCH EVENT: the LV tank ran dry"), std::string::npos) << run.output;
   const auto quiet = test::run_tool("hmcl-sim", "--scenario pv --duration 10");
   EXPECT_EQ(quiet.output.find("BENCH EVENT"), std::string::npos) << quiet.output;

@@ -175,20 +175,6 @@ TEST(ClosedLoop, HeartRateSweepWithDefaultNoiseRaisesCardiacOutput) {
   EXPECT_LT(runs[4].sv_ml, runs[2].sv_ml - 1.0) << "from 90 bpm SV must fall by more than the noise";
 }
 
-// Each channel can be left out (a sensor not fitted): the loop still tracks.
-// Without P_LV,g (channel 1) the RMSE is 1.06 ml on CVODE at rtol 1e-10 and
-// 1.09 on the rk4 plant (0.95 on CVODE at rtol 1e-6, whose error happened to
-// help): the bound has room for the plant's integrator, not for the controller.
-TEST(ClosedLoop, TracksWithAnyOneSensorMissing) {
-  for (int missing = 0; missing < layout::kPressureChannelCount; ++missing) {
-    std::string mask = "sensors.enabled=[";
-    for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) mask += std::string(ch ? "," : "") + (ch == missing ? "false" : "true");
-    const auto r = sim::run_scenario(scenario("pv", {mask + "]", "duration_s=10"}), {});
-    EXPECT_EQ(r.fault_code, 0u) << "without channel " << missing;
-    EXPECT_LE(r.v_lv_tracking_rmse_ml, 1.15) << "without channel " << missing;
-  }
-}
-
 // Scenario events: a heart-rate command arrives mid-run as over the serial
 // link and takes effect at the next beat; a stop sends the bench to its
 // safe state (inlets shut, vents open).

@@ -443,6 +443,19 @@ TEST(HmclSimCli, EveryBadInputExitsTwoNamesTheKeyAndWritesNothing) {
       // The board's validator, applied to every closed-loop scenario (config/validate.hpp).
       {"every sensor disabled", "--scenario pv --set 'sensors.enabled=[false,false,false,false,false,false,false]'",
        "would be refused by the board: sensors.enabled_mask: out_of_range (derived: "},
+      // A sensor left out leaves a protection blind (safety/protections.hpp).
+      {"no P_LV,g", "--scenario pv --set 'sensors.enabled=[true,false,true,true,true,true,true]'",
+       "would be refused by the board: sensors.enabled_mask: blinds_tank_overpressure: channel 1 not enabled"},
+      {"no P_LA", "--scenario pv --set 'sensors.enabled=[true,true,true,true,true,true,false]'",
+       "would be refused by the board: sensors.enabled_mask: blinds_tank_overpressure: channel 6 not enabled"},
+      {"no P1", "--scenario pv --set 'sensors.enabled=[false,true,true,true,true,true,true]'",
+       "would be refused by the board: sensors.enabled_mask: blinds_supply_overpressure: channel 0 not enabled"},
+      {"a supply above the tanks' limit", "--scenario pv --set safety.max_tank_mmhg=150",
+       "would be refused by the board: p1_ref_gauge_pa: out_of_range"},
+      {"a fill allowance that hides a leak", "--scenario pv --set safety.max_fill_error_ml=21",
+       "key 'safety.max_fill_error_ml' = 21 is out of range (0, 20]"},
+      {"a missing run of 0.2 s", "--scenario pv --set safety.max_missing_steps=200",
+       "would be refused by the board: safety.max_missing_steps: out_of_range"},
       {"a tank limit the sensors cannot see", "--scenario pv --set safety.max_tank_mmhg=300",
        "would be refused by the board: safety.max_tank_gauge_pa: out_of_range (key 'safety.max_tank_mmhg'"},
       {"a missing-sensor limit of zero", "--scenario pv --set safety.max_missing_steps=0",
@@ -539,7 +552,7 @@ TEST(HmclSimCli, OutputsThroughLinksAndFifosLeaveThemInPlace) {
 // null, not zeros that read as measurements.
 TEST(HmclSimCli, FaultedRunWritesNullForWhatWasNotMeasured) {
   ScratchDir dir;
-  const Result r = run("--scenario pv --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 --set calibration.hold_mmhg=50 "
+  const Result r = run("--scenario pv --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 --set calibration.hold_mmhg=50 --set p1_ref_mmhg=95 "
                        "--summary " + dir.file("s.json"));
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find("the run at 60 bpm (overpressure)"), std::string::npos) << r.output;
@@ -581,16 +594,20 @@ TEST(HmclSimCli, ACalibratedRunReportsWhatItFound) {
 }
 
 TEST(HmclSimCli, FaultedSweepRunIsNamed) {
-  const Result r = run("--scenario hr --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 --set calibration.hold_mmhg=50 "
+  const Result r = run("--scenario hr --set summary_beats=2 --duration 3 --quiet --set safety.max_tank_mmhg=100 --set calibration.hold_mmhg=50 --set p1_ref_mmhg=95 "
                        "--set sweep.heart_rates_bpm=[45]");
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find("the sweep run at 45 bpm (overpressure)"), std::string::npos) << r.output;
 }
 
-// Where max_tank_mmhg = 140 stops the bench: the 60 bpm runs stay below it,
-// 120 bpm overshoots it after a beat (t ≈ 0.6 s), 250 bpm before any (t ≈ 0.1 s).
+// Where max_tank_mmhg = 140 stops the bench, Tank 1 charged to 200 mmHg at
+// the start, above its 139 mmHg target (P1_ref stays below the tanks' limit;
+// Tank 1 has no vent, so it comes down only as the LV uses its gas): the
+// 60 bpm runs stay below it, 120 bpm overshoots it after a beat (t ≈ 0.6 s),
+// 250 bpm before any (t ≈ 0.1 s).
 const std::string kSweepOverpressure =
-    "--scenario hr --set summary_beats=2 --duration 4 --set safety.max_tank_mmhg=140";
+    "--scenario hr --set summary_beats=2 --duration 4 --set safety.max_tank_mmhg=140 --set p1_ref_mmhg=139 "
+    "--set initial.p1_mmhg=200";
 
 // A sweep rate the supervisor stopped is marked on its console line as a
 // faulted run is, and the summary's top-level fault_code holds it (issue 12:

@@ -16,11 +16,14 @@ namespace {
 
 TEST(OrderedVenting, AStuckLaInletFloodsNoTankAtAnyTankOnePressure) {
   const auto csv = std::filesystem::temp_directory_path() / ("hmcl-ordered-venting-" + std::to_string(::getpid()) + ".csv");
-  for (int p1_mmhg : {160, 200, 250, 275}) {
+  // P1_ref stays below the tanks' limit (250 mmHg): 249 is the highest the
+  // shipped limits allow, 275 needs them raised to 285 (tanks) and 290 (Tank 1).
+  for (int p1_mmhg : {160, 200, 249, 275}) {
     SCOPED_TRACE(p1_mmhg);
     const std::string p1 = std::to_string(p1_mmhg);
+    const std::string limits = p1_mmhg > 249 ? " --set safety.max_tank_mmhg=285 --set safety.max_balance_mmhg=290" : "";
     const auto run = hmcl::test::run_tool(
-        "hmcl-sim", "--scenario pv --set p1_ref_mmhg=" + p1 + " --set initial.p1_mmhg=" + p1 +
+        "hmcl-sim", "--scenario pv --set p1_ref_mmhg=" + p1 + " --set initial.p1_mmhg=" + p1 + limits +
                         R"( --set 'events=[{"t_s": 6, "set": "fault.valve_stuck_open[3]"}]' --quiet --csv )" +
                         csv.string());
     ASSERT_EQ(run.exit_code, 5) << "latched, the run completed:\n" << run.output;

@@ -159,6 +159,24 @@ constexpr bool agrees(float config_value, float board_value) noexcept {
     check.require(c.valves[v].full_scale_code == board.valve_full_scale_code, BlobError::board_mismatch,
                   Field::valves_full_scale_code, v);
   }
+  // A transducer line the calibration would not have produced from the
+  // board's front end (an offset of 1e30 Pa, a gain of the wrong sign).
+  const float nominal_span_pa = board.sensor_top_gauge_pa - board.sensor_bottom_gauge_pa;
+  if (nominal_span_pa > 0.0f) {
+    const auto& cal = c.calibration;
+    for (std::size_t ch = 0; ch < c.sensors.channels.size(); ++ch) {
+      const auto& line = c.sensors.channels[ch];
+      const float offset_error = line.offset_pa - board.sensor_bottom_gauge_pa;
+      check.require(offset_error <= cal.max_offset_pa && -offset_error <= cal.max_offset_pa, BlobError::board_mismatch,
+                    Field::sensors_offset_pa, ch);
+      const float span_error = line.gain_pa_per_count * static_cast<float>(c.sensors.full_scale_counts) / nominal_span_pa - 1.0f;
+      check.require(span_error <= cal.max_span_error && -span_error <= cal.max_span_error, BlobError::board_mismatch,
+                    Field::sensors_gain_pa_per_count, ch);
+    }
+  }
+  // A board's transducers carry noise: a code repeated for long is a frozen
+  // converter, which only this check sees.
+  check.require(c.safety.max_frozen_steps != 0, BlobError::board_mismatch, Field::safety_max_frozen_steps);
   return check.first;
 }
 

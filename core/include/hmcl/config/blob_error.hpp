@@ -9,6 +9,7 @@
 #include <span>
 
 #include "hmcl/config/fields.hpp"
+#include "hmcl/safety/protections.hpp"
 
 namespace hmcl::config {
 
@@ -23,8 +24,27 @@ enum class BlobError : std::uint8_t {
   out_of_range = 7,                // a field outside its allowed range
   not_ascending = 8,               // a grid that must rise strictly (or a curve that must not fall) does not
   unused_entry_not_zero = 9,       // an array entry beyond its count is not +0
-  board_mismatch = 10,             // valid, but not for this board (period, ADC or valve full scale)
+  board_mismatch = 10,             // valid, but not for this board (period, ADC, valve full scale, sensor lines)
+  // sensors.enabled_mask leaves a protection without a channel (the index:
+  // the lowest channel it lacks): one code per safety::Protection, in its order.
+  blinds_tank_overpressure = 11,
+  blinds_supply_overpressure = 12,
+  blinds_head_cross_check = 13,
+  blinds_liquid_balance = 14,
+  blinds_gas_balance = 15,
+  blinds_lv_volume_window = 16,
+  blinds_ordered_venting = 17,
 };
+inline constexpr std::uint8_t kFirstBlindsProtectionError = 11;
+
+[[nodiscard]] constexpr BlobError blinds(safety::Protection p) noexcept {
+  return static_cast<BlobError>(kFirstBlindsProtectionError + static_cast<std::uint8_t>(p));
+}
+[[nodiscard]] constexpr bool is_blinds_protection(BlobError e) noexcept {
+  const auto code = static_cast<std::uint8_t>(e);
+  return code >= kFirstBlindsProtectionError && code < kFirstBlindsProtectionError + safety::kProtectionCount;
+}
+static_assert(blinds(safety::Protection::ordered_venting) == BlobError::blinds_ordered_venting);
 
 struct DecodeError {
   BlobError error = BlobError::none;
@@ -36,9 +56,11 @@ struct DecodeError {
 };
 
 [[nodiscard]] constexpr const char* to_string(BlobError error) noexcept {
-  constexpr std::array<const char*, 11> kNames{
+  constexpr std::array<const char*, 18> kNames{
       "none",         "too_short",     "bad_magic",     "unsupported_format_version", "bad_length",    "crc_mismatch",
-      "not_finite",   "out_of_range",  "not_ascending", "unused_entry_not_zero",      "board_mismatch"};
+      "not_finite",   "out_of_range",  "not_ascending", "unused_entry_not_zero",      "board_mismatch",
+      "blinds_tank_overpressure", "blinds_supply_overpressure", "blinds_head_cross_check", "blinds_liquid_balance",
+      "blinds_gas_balance", "blinds_lv_volume_window", "blinds_ordered_venting"};
   const auto index = static_cast<std::size_t>(error);
   return index < kNames.size() ? kNames[index] : "unknown blob error";
 }
@@ -70,7 +92,8 @@ constexpr std::size_t append_index(std::span<char> out, std::size_t at, unsigned
 
 }  // namespace detail
 
-// "valve_characteristic.fraction[2][3]: not_ascending" into `out` (always
+// "valve_characteristic.fraction[2][3]: not_ascending" (a blinded protection:
+// "sensors.enabled_mask: blinds_liquid_balance: channel 6 not enabled") into `out` (always
 // terminated; cut short if `out` is too small). Returns the full length.
 constexpr std::size_t describe(const DecodeError& error, std::span<char> out) noexcept {
   std::size_t at = detail::append_text(out, 0, to_string(error.field));
@@ -84,6 +107,12 @@ constexpr std::size_t describe(const DecodeError& error, std::span<char> out) no
   }
   at = detail::append_text(out, at, ": ");
   at = detail::append_text(out, at, to_string(error.error));
+  if (is_blinds_protection(error.error)) {
+    at = detail::append_text(out, at, ": channel ");
+    const char digit[2] = {static_cast<char>('0' + error.index % 10u), '\0'};
+    at = detail::append_text(out, at, digit);
+    at = detail::append_text(out, at, " not enabled");
+  }
   if (!out.empty()) out[at < out.size() ? at : out.size() - 1] = '\0';
   return at;
 }

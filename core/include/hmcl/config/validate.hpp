@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "hmcl/config/blob_error.hpp"
+#include "hmcl/config/relations.hpp"
 #include "hmcl/config/visit_fields.hpp"
 
 namespace hmcl::config {
@@ -118,24 +119,30 @@ constexpr void check_valve_characteristic(const io::ValveCharacteristic<float>& 
 
   detail::check_valve_characteristic(c.valve_characteristic, check);
 
-  // Relations between fields.
+  // Every protection has its channels (safety/protections.hpp).
+  const safety::BlindProtection blind = safety::first_blind_protection(c.sensors.enabled_mask);
+  check.require(!blind.blind, blinds(blind.protection), Field::sensors_enabled_mask, static_cast<std::size_t>(blind.channel));
+
+  // Relations between fields, in kRelations' order.
+  const auto holds = [&](Relation r, bool ok, std::size_t index = 0) {
+    check.require(ok, BE::out_of_range, relation(r).field, index);
+  };
   const auto& b = c.bench;
+  const auto& s = c.safety;
+  const auto& cal = c.calibration;
   const float compressor_gauge_pa = b.compressor_pressure_pa - b.atmospheric_pressure_pa;
-  check.require(compressor_gauge_pa > 0.0f && compressor_gauge_pa <= si_range(Field::bench_compressor_pressure_pa).hi,
-                BE::out_of_range, Field::bench_compressor_pressure_pa);
+  holds(Relation::compressor_above_atmosphere,
+        compressor_gauge_pa > 0.0f && compressor_gauge_pa <= si_range(Field::bench_compressor_pressure_pa).hi);
   for (std::size_t v = 0; v < c.valves.size(); ++v) {
-    check.require(c.cushion_conductances(static_cast<int>(v)) <= c.valves[v].max_conductance_kg_per_pa_s,
-                  BE::out_of_range, Field::cushion_conductances, v);
+    holds(Relation::cushion_within_valve,
+          c.cushion_conductances(static_cast<int>(v)) <= c.valves[v].max_conductance_kg_per_pa_s, v);
   }
   const std::array<float, 3> tank_volumes{b.lv.total_volume_m3, b.ao.total_volume_m3, b.la.total_volume_m3};
   for (std::size_t i = 0; i < c.ekf.prior_liquid_m3.size(); ++i) {
-    check.require(c.ekf.prior_liquid_m3[i] < tank_volumes[i], BE::out_of_range, Field::ekf_prior_liquid_m3, i);
+    holds(Relation::prior_liquid_within_tank, c.ekf.prior_liquid_m3[i] < tank_volumes[i], i);
   }
-  const auto& r = c.reference;
-  const auto& s = c.safety;
   // The overpressure check reads the sensors: a limit at or above the top of
-  // a channel's range could never trip (the channel would sit at its rail,
-  // which reads as missing, first).
+  // a channel's range could never trip.
   const auto top_pa = [&](int channel) {
     const auto& ch = c.sensors.channels[static_cast<std::size_t>(channel)];
     return ch.offset_pa + ch.gain_pa_per_count * static_cast<float>(c.sensors.full_scale_counts);
@@ -144,26 +151,24 @@ constexpr void check_valve_characteristic(const io::ValveCharacteristic<float>& 
   for (int channel = layout::kLvGasPressure; channel < layout::kPressureChannelCount; ++channel) {
     tank_limit_visible = tank_limit_visible && s.max_tank_gauge_pa < top_pa(channel);
   }
-  check.require(tank_limit_visible, BE::out_of_range, Field::safety_max_tank_gauge_pa);
-  check.require(s.max_balance_gauge_pa < top_pa(layout::kBalancePressure), BE::out_of_range,
-                Field::safety_max_balance_gauge_pa);
-  check.require(r.v_max_m3 < s.max_lv_volume_m3 && r.v_max_m3 < b.lv.total_volume_m3, BE::out_of_range,
-                Field::reference_v_max_m3);
-  check.require(r.v_min_m3 > s.min_lv_volume_m3 && r.v_min_m3 < r.v_max_m3, BE::out_of_range,
-                Field::reference_v_min_m3);
-  check.require(c.p1_ref_gauge_pa < s.max_balance_gauge_pa &&
-                    c.p1_ref_gauge_pa + b.atmospheric_pressure_pa < b.compressor_pressure_pa,
-                BE::out_of_range, Field::p1_ref_gauge_pa);
-  check.require(s.max_lv_volume_m3 > s.min_lv_volume_m3 && s.max_lv_volume_m3 <= b.lv.total_volume_m3,
-                BE::out_of_range, Field::safety_max_lv_volume_m3);
-  // The calibration's hold never above a safety limit, and reachable from the compressor.
-  const auto& cal = c.calibration;
-  check.require(cal.hold_gauge_pa < s.max_tank_gauge_pa && cal.hold_gauge_pa < s.max_balance_gauge_pa &&
-                    cal.hold_gauge_pa < compressor_gauge_pa,
-                BE::out_of_range, Field::calibration_hold_gauge_pa);
-  // A stated fill the three tanks can hold (0: not stated).
-  check.require(cal.total_fill_m3 < b.lv.total_volume_m3 + b.ao.total_volume_m3 + b.la.total_volume_m3,
-                BE::out_of_range, Field::calibration_total_fill_m3);
+  holds(Relation::tank_limit_below_sensor_top, tank_limit_visible);
+  holds(Relation::balance_limit_below_sensor_top, s.max_balance_gauge_pa < top_pa(layout::kBalancePressure));
+  // (and so below the tank: safety.max_lv_volume_m3 is at most the tank's)
+  holds(Relation::v_max_below_limits, c.reference.v_max_m3 < s.max_lv_volume_m3);
+  holds(Relation::v_min_within_limits, c.reference.v_min_m3 > s.min_lv_volume_m3 && c.reference.v_min_m3 < c.reference.v_max_m3);
+  holds(Relation::p1_ref_below_limits, c.p1_ref_gauge_pa < s.max_balance_gauge_pa && c.p1_ref_gauge_pa < s.max_tank_gauge_pa &&
+                                           c.p1_ref_gauge_pa + b.atmospheric_pressure_pa < b.compressor_pressure_pa);
+  // (min_lv < v_min < v_max < max_lv above: the window is not empty)
+  holds(Relation::lv_window_within_tank, s.max_lv_volume_m3 <= b.lv.total_volume_m3);
+  holds(Relation::calibration_hold_below_limits, cal.hold_gauge_pa < s.max_tank_gauge_pa && cal.hold_gauge_pa < s.max_balance_gauge_pa &&
+                                                     cal.hold_gauge_pa < compressor_gauge_pa);
+  holds(Relation::fill_within_tanks, cal.total_fill_m3 < tank_volumes[0] + tank_volumes[1] + tank_volumes[2]);
+  // The runs a check waits through, as time: a channel gone or frozen is
+  // blind for that long, a rejected one unjudged.
+  const float period = c.control_period_s;
+  holds(Relation::missing_run_within_time, float(s.max_missing_steps) * period <= kMaxMissingTimeS);
+  holds(Relation::frozen_run_within_time, float(s.max_frozen_steps) * period <= kMaxFrozenTimeS);
+  holds(Relation::rejected_run_within_time, float(s.max_rejected_steps) * period <= kMaxRejectedTimeS);
   return check.first;
 }
 

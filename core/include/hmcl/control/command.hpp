@@ -35,6 +35,9 @@ enum class CommandResult : std::uint8_t {
   rejected_while_calibrating = 5,  // start or calibrate while a calibration is on
   rejected_no_storage = 6,         // save_config on a board without a configuration slot
   write_failed = 7,                // save_config: the slot did not verify (the previous one stays)
+  rejected_cause_persists = 8,     // clear_faults: a cause is still present; the ack's value is the fault bits still latched
+  rejected_no_configuration = 9,   // start or calibrate on the board's built-in default: upload or save a configuration first
+  rejected_not_at_rest = 10,       // save_config while a cushion reads more than 5 mmHg above atmospheric
 };
 
 [[nodiscard]] constexpr const char* to_string(CommandCode command) noexcept {
@@ -66,6 +69,9 @@ enum class CommandResult : std::uint8_t {
     case CommandResult::rejected_while_calibrating: return "rejected_while_calibrating";
     case CommandResult::rejected_no_storage: return "rejected_no_storage";
     case CommandResult::write_failed: return "write_failed";
+    case CommandResult::rejected_cause_persists: return "rejected_cause_persists";
+    case CommandResult::rejected_no_configuration: return "rejected_no_configuration";
+    case CommandResult::rejected_not_at_rest: return "rejected_not_at_rest";
   }
   return "unknown command result";
 }

@@ -60,7 +60,9 @@ struct StepReport {
   model::BenchPressures<T> estimated_pressures_pa = model::BenchPressures<T>::Zero();
   T collective_capacitance_kg_per_pa{};
   FblCommand<T> fbl{};
+  model::BenchPressures<T> measured_gauge_pa = model::BenchPressures<T>::Zero();  // this sample's readings
   std::uint8_t usable_mask = 0;
+  std::uint8_t railed_mask = 0;  // enabled channels at the top code (safety::SupervisorInputs::railed_mask)
   std::uint8_t rejected_mask = 0;
   std::array<float, layout::kPressureChannelCount> normalized_innovation_squared{};
   // The estimated path resistances (Pa·s/m³) the controller used this step.
@@ -110,15 +112,18 @@ void reset(ControlState<T>& s, const ControlConfig<T>& c) {
 
 // A new configuration while stopped: the state starts over as after reset,
 // except the faults latched under the old one, which stay latched until
-// clear_faults (docs/control.md §7): an upload is not a way to clear them.
+// clear_faults (docs/control.md §7): an upload is not a way to clear them,
+// nor to shorten the run a cause must be gone for before they clear.
 // The last calibration's report stays too (what it found is still news).
 template <typename T>
 void reconfigure(ControlState<T>& s, const ControlConfig<T>& c) {
   const std::uint16_t latched = s.supervisor.latched;
+  const auto absent_run = s.supervisor.absent_run;  // how long each cause has been gone (clear_faults)
   const calibration::SensorCalibrationProcedure<T> last_calibration = s.calibration;
   const bool taken = s.calibration_taken;
   reset(s, c);
   s.supervisor.latched = latched;
+  s.supervisor.absent_run = absent_run;
   s.calibration = last_calibration;
   s.calibration_taken = taken;
 }
@@ -249,6 +254,7 @@ template <typename T>
   watch.measured_gauge_pa = gauge;
   watch.counts = sample.counts;
   watch.usable_mask = r.usable_mask;
+  watch.railed_mask = r.railed_mask;
   watch.enabled_mask = c.sensors.enabled_mask;
   watch.estimating = false;
   s.supervisor.latched |= safety::evaluate(s.supervisor, c.safety, watch);
@@ -290,15 +296,18 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   const T atm = c.bench.atmospheric_pressure_pa;
   StepReport<T>& r = s.report;
   r.usable_mask = 0;
+  r.railed_mask = 0;
   r.rejected_mask = 0;
   r.model_disagreement = false;
 
   // Counts → pressures.
-  BenchPressures<T> gauge, absolute;
+  BenchPressures<T>& gauge = r.measured_gauge_pa;
+  BenchPressures<T> absolute;
   for (int ch = 0; ch < kPressureChannelCount; ++ch) {
     gauge[ch] = c.sensors.gauge_pa(ch, sample.counts[ch]);
     absolute[ch] = gauge[ch] + atm;
     if (c.sensors.usable(ch, sample)) r.usable_mask = static_cast<std::uint8_t>(r.usable_mask | (1u << ch));
+    if (c.sensors.railed_high(ch, sample)) r.railed_mask = static_cast<std::uint8_t>(r.railed_mask | (1u << ch));
   }
 
   if (s.calibration.active()) return detail::calibration_step(s, c, sample, gauge, absolute);
@@ -334,6 +343,7 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   watch.measured_gauge_pa = gauge;
   watch.counts = sample.counts;
   watch.usable_mask = r.usable_mask;
+  watch.railed_mask = r.railed_mask;
   watch.enabled_mask = c.sensors.enabled_mask;
   watch.rejected_mask = r.rejected_mask;
   watch.model_disagreement = r.model_disagreement;
@@ -386,6 +396,22 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   detail::map_valves_and_report(s, c, wanted, gas_valve_pressure_differences(c.bench, r.estimated_pressures_pa),
                                 [&](int v) { return ((open_vents >> v) & 1u) != 0; }, out);
   return out;
+}
+
+// A cushion within this of atmospheric is vented (save_config's condition).
+inline constexpr double kVentedCushionGaugePa = 666.6;  // 5 mmHg
+
+// Every tank's cushion read, at the last sample, within
+// kVentedCushionGaugePa of atmospheric: the bench can be left unsupervised
+// for a flash erase (docs/firmware.md, save_config).
+template <typename T>
+bool cushions_vented(const ControlState<T>& s) {
+  bool vented = true;
+  for (int t = 0; t < model::kLiquidTankCount; ++t) {
+    const int gas = model::tank_gas_index(t);
+    vented = vented && ((s.report.usable_mask >> gas) & 1u) && s.report.measured_gauge_pa[gas] <= T(kVentedCushionGaugePa);
+  }
+  return vented;
 }
 
 struct CommandReply {
@@ -463,25 +489,32 @@ CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, Comman
     }
     case CommandCode::set_p1_ref_mmhg: {
       const T pa = units::mmhg_to_pa(v);
-      // Below the compressor too: above it g1 could never lift P1 to the target.
-      if (!finite || !(pa >= T(0) && pa < c.safety.max_balance_gauge_pa &&
+      // Below the tanks' limit (no inlet feeds a tank from above it), and
+      // below the compressor: above it g1 could never lift P1 to the target.
+      if (!finite || !(pa >= T(0) && pa < c.safety.max_balance_gauge_pa && pa < c.safety.max_tank_gauge_pa &&
                        pa + c.bench.atmospheric_pressure_pa < c.bench.compressor_pressure_pa)) {
         return reject(float(units::pa_to_mmhg(s.p1_ref_pa - c.bench.atmospheric_pressure_pa)));
       }
       s.p1_ref_pa = c.bench.atmospheric_pressure_pa + pa;
       return {CommandResult::ok, set_point_in_effect(s, c, code)};
     }
-    case CommandCode::clear_faults:
+    case CommandCode::clear_faults: {
       // A filter that diverged or that the samples kept contradicting would
       // latch the same fault at the next step: it starts again from the next
       // sample, as after reset.
       if (s.supervisor.latched & (safety::faults::kEstimatorDiverged | safety::faults::kSensorImplausible)) {
         s.ekf = {};
       }
-      s.supervisor.latched = 0;  // a condition still present latches again at the next step
-      safety::restart_runs(s.supervisor);
+      // A cause judged on the readings stays latched until it has been gone
+      // for a run (the ack names what stays); the rest clear, and latch
+      // again at the next step if still present.
+      const std::uint16_t kept = safety::persisting_causes(s.supervisor, c.safety);
+      s.supervisor.latched = kept;
+      safety::restart_estimator_runs(s.supervisor);
       s.gas_balance.restart();
+      if (kept != 0) return {CommandResult::rejected_cause_persists, float(kept)};
       return {CommandResult::ok, 0.0f};
+    }
     case CommandCode::ping:
       return {CommandResult::ok, value};
     case CommandCode::set_ao_cushion_mmhg:

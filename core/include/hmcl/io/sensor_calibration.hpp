@@ -49,6 +49,10 @@ struct SensorCalibration {
     return present && c < full_scale_counts && (c > 0 || bottom_rail_is_atmospheric(channel));
   }
 
+  // Converted, on an enabled channel, at the top code: above the range.
+  bool railed_high(int channel, const SensorSample& s) const {
+    return (((s.valid_mask & enabled_mask) >> channel) & 1u) && s.counts[channel] >= full_scale_counts;
+  }
   // Code 0 is atmospheric pressure to within one count.
   bool bottom_rail_is_atmospheric(int channel) const {
     const auto& c = channels[channel];

@@ -24,6 +24,7 @@
 #include <cstdint>
 
 #include "hmcl/model/bench_model.hpp"
+#include "hmcl/safety/protections.hpp"
 
 namespace hmcl::safety {
 
@@ -36,6 +37,11 @@ inline constexpr std::uint8_t kGasBalanceChannelMask = [] {
   for (model::GasNode n : kGasBalanceSpaces) mask |= 1u << model::node(n).pressure;
   return static_cast<std::uint8_t>(mask);
 }();
+// The protections' table names what the balance reads: these and the LV's
+// bottom, whose head gives the liquid under the LV cushion.
+static_assert((kGasBalanceChannelMask | channel_bits::bit(layout::kLvPressure)) ==
+              spec(Protection::gas_balance).channels);
+
 inline constexpr double kGasBalanceRelativeTolerance = 0.5;
 inline constexpr double kGasBalanceNoiseSigmas = 6.0;
 // The LV cushion's volume comes from the estimated liquid: the balance runs

@@ -25,14 +25,22 @@ inline constexpr std::uint16_t kVolumeOutOfRange = 1u << 5;      // V_LV estimat
 inline constexpr std::uint16_t kOverrun = 1u << 6;               // a step missed its deadline (firmware)
 inline constexpr std::uint16_t kLiquidImbalance = 1u << 7;       // the measured heads' total liquid is not the stated fill
 inline constexpr std::uint16_t kGasImbalance = 1u << 8;          // a gas space's mass is not what its valves passed
+inline constexpr std::uint16_t kUnexpectedReset = 1u << 9;       // the board restarted (watchdog, CPU fault): its latches were lost (firmware)
 inline constexpr std::uint16_t kSensorFaults = kSensorMissing | kSensorImplausible | kLiquidImbalance;
-inline constexpr unsigned kCount = 9;
+// Causes judged on the readings alone, not on the estimator: clear_faults
+// keeps one latched until its condition has been gone for a run
+// (persisting_causes). The others restart what judges them (the estimator,
+// the gas balance) and latch again if still there.
+inline constexpr std::uint16_t kPersistentCauses =
+    kOverpressure | kSupplyOverpressure | kSensorMissing | kVolumeOutOfRange | kLiquidImbalance;
+inline constexpr unsigned kCount = 10;
 
 // Name of fault bit `bit`, or nullptr for a bit the supervisor does not set.
 constexpr const char* name(unsigned bit) {
   constexpr const char* kNames[kCount] = {"overpressure",       "supply_overpressure", "sensor_missing",
                                           "sensor_implausible", "estimator_diverged",  "volume_out_of_range",
-                                          "overrun",            "liquid_imbalance",    "gas_imbalance"};
+                                          "overrun",            "liquid_imbalance",    "gas_imbalance",
+                                          "unexpected_reset"};
   return bit < kCount ? kNames[bit] : nullptr;
 }
 }  // namespace faults
@@ -67,6 +75,7 @@ struct SupervisorState {
   std::array<std::uint16_t, model::kLiquidTankCount> head_run{};  // consecutive samples with an impossible head
   std::uint8_t implausible_head_mask = 0;  // tanks whose head latched sensor_implausible (bit t: tank t)
   std::uint8_t gas_imbalance_mask = 0;  // gas spaces whose balance latched gas_imbalance (bit n: kGasBalanceSpaces[n])
+  std::array<std::uint16_t, faults::kCount> absent_run{};  // consecutive samples without fault bit b's condition
 };
 
 // A path resistance estimate held on its bound for this long (1 s at 1 kHz)
@@ -80,6 +89,7 @@ struct SupervisorInputs {
   model::BenchPressures<T> measured_gauge_pa;
   std::array<std::uint16_t, layout::kPressureChannelCount> counts{};  // the ADC codes they came from
   std::uint8_t usable_mask = 0;    // channels with a measurement this step
+  std::uint8_t railed_mask = 0;    // enabled channels converted at the top code this step (above their range)
   std::uint8_t enabled_mask = 0;   // channels fitted on the bench
   std::uint8_t rejected_mask = 0;  // channels whose innovation was gated out
   // Two or more channels disagreed with the model this sample (estimation/ekf.hpp).
@@ -149,20 +159,42 @@ bool channel_missing(const SupervisorState& s, const SafetyLimits<T>& limits, in
          (limits.max_frozen_steps != 0 && s.frozen_run[ch] > limits.max_frozen_steps);
 }
 
-// The runs restart (clear_faults): a condition still present latches again
-// once its run passes its limit anew. The totals are kept.
-inline void restart_runs(SupervisorState& s) {
-  s.missing_run = {};
-  s.frozen_run = {};
+// The runs that judge the estimator restart with it (clear_faults): a
+// condition still present latches again once its run passes its limit anew.
+// The runs on the readings alone (missing, frozen, heads) go on: a channel
+// still gone is still missing. The totals are kept.
+inline void restart_estimator_runs(SupervisorState& s) {
   s.rejected_run = {};
   s.disagreement_run = 0;
   s.parameter_bound_run = 0;
-  s.head_run = {};
 }
 
-// Conditions present now (not latched).
+// The latched causes clear_faults must keep: those of kPersistentCauses
+// whose condition was present within the last `clear_run` samples (the
+// channel has not been good for a run yet).
+template <typename T>
+std::uint16_t persisting_causes(const SupervisorState& s, const SafetyLimits<T>& limits) {
+  std::uint16_t keep = 0;
+  for (unsigned b = 0; b < faults::kCount; ++b) {
+    const auto bit = static_cast<std::uint16_t>(1u << b);
+    if ((faults::kPersistentCauses & bit) && s.absent_run[b] < limits.max_missing_steps) keep |= bit;
+  }
+  return static_cast<std::uint16_t>(keep & s.latched);
+}
+
+template <typename T>
+std::uint16_t conditions(SupervisorState& s, const SafetyLimits<T>& limits, const SupervisorInputs<T>& in);
+
+// Conditions present now (not latched), and how long each has been absent.
 template <typename T>
 std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const SupervisorInputs<T>& in) {
+  const std::uint16_t now = conditions(s, limits, in);
+  for (unsigned b = 0; b < faults::kCount; ++b) count_run(s.absent_run[b], ((now >> b) & 1u) == 0);
+  return now;
+}
+
+template <typename T>
+std::uint16_t conditions(SupervisorState& s, const SafetyLimits<T>& limits, const SupervisorInputs<T>& in) {
   std::uint16_t now = 0;
   for (int ch = 0; ch < layout::kPressureChannelCount; ++ch) {
     const bool enabled = (in.enabled_mask >> ch) & 1u;
@@ -179,14 +211,13 @@ std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const 
     if (rejected) ++s.rejected_total[ch];
     if (channel_missing(s, limits, ch)) now |= faults::kSensorMissing;
     if (s.rejected_run[ch] > limits.max_rejected_steps) now |= faults::kSensorImplausible;
-    // Measured channels only. A tank cannot jump from below the limit to the
-    // top rail within a period (the fastest cushion, the LV at full g2,
-    // rises ≈ 14 mmHg per ms; the range ends 50 mmHg above the limit), so it
-    // is caught on the way up; a channel found at the top rail is missing.
-    if (usable) {
-      if (in.measured_gauge_pa[ch] > pressure_limit_pa(limits, ch)) {
-        now |= ch == model::kBalancePressure ? faults::kSupplyOverpressure : faults::kOverpressure;
-      }
+    // A reading above the limit, or at the top rail: the limit lies below
+    // the top of the range (validate()), so a tank that passed the rail
+    // within a period, however close the limit is to it, is over the limit
+    // (a line open to the supply reads so too; it is also missing).
+    const bool railed = (in.railed_mask >> ch) & 1u;
+    if ((usable && in.measured_gauge_pa[ch] > pressure_limit_pa(limits, ch)) || railed) {
+      now |= ch == model::kBalancePressure ? faults::kSupplyOverpressure : faults::kOverpressure;
     }
   }
   // While calibrating, the procedure judges the readings itself (and names

@@ -184,6 +184,8 @@ inline constexpr config::BoardConstraints kConfigConstraints{
     .adc_full_scale_counts = kAdcFullScaleCode,
     .valve_full_scale_code = kValveFullScaleCode,
     .valve_full_scale_current_ma = kValveFullScaleCurrentMa,
+    .sensor_bottom_gauge_pa = units::mmhg_to_pa(kSensorBottomMmHg),
+    .sensor_top_gauge_pa = units::mmhg_to_pa(kSensorFullScaleMmHg),
 };
 static_assert(kConfigConstraints.valve_full_scale_current_ma == 165.0f && kConfigConstraints.valve_full_scale_code == 4095,
               "valve drive: 0..165 mA over codes 0..4095 (docs/firmware.md)");
@@ -219,11 +221,20 @@ static_assert(static_cast<std::uint64_t>(telemetry::kFrameSizeOf<telemetry::Valv
                   kVcpBaud, "the link must carry one ValveCommand per control period");
 
 // ---------------------------------------------------------------- watchdog
-// LSI / 4 with reload 80: 10 ms at the nominal 32 kHz, 6.8 ms at the
-// datasheet's fastest LSI (47 kHz), always several control periods.
+// LSI / 4 with reload 30: 3.75 ms at the nominal 32 kHz, 2.6 ms at the data
+// sheet's fastest LSI (47 kHz), 7.1 ms at its slowest (17 kHz): a hung loop
+// leaves the valves at their last codes for at most 7.1 ms before the reset
+// floats the pins (their drivers' pull-downs: no current), and the loop may
+// miss two periods without a reset. A timer's break input would cut the
+// outputs in hardware, but of the valves' timers only TIM8 has one (TIM4 and
+// TIM12 have none), and it takes an external pin or a clock-security, PVD or
+// core-lockup event (RM0385, advanced-control timers and SYSCFG_CBR), not a
+// loop that stops feeding the watchdog: the watchdog's reset is that cut.
 inline constexpr std::uint32_t kWatchdogPrescalerCode = 0;  // /4
-inline constexpr std::uint32_t kWatchdogReload = 80;
+inline constexpr std::uint32_t kWatchdogReload = 30;
+inline constexpr std::uint32_t kLsiMinHz = 17'000;
 inline constexpr std::uint32_t kLsiMaxHz = 47'000;
-static_assert(4u * kWatchdogReload * 1000u / kLsiMaxHz >= 5u, "watchdog never shorter than 5 control periods");
+static_assert(4u * kWatchdogReload * 1000u / kLsiMaxHz >= 2u, "watchdog never shorter than 2 control periods");
+static_assert(4u * kWatchdogReload * 1000u <= 8u * kLsiMinHz, "watchdog at most 8 ms on the slowest LSI");
 
 }  // namespace hmcl::boards::stm32f746g_disco

@@ -81,10 +81,15 @@ static_assert(firmware::ConfigSlotFlash<ConfigSlotFlash>);
 // is the ConfigSlotFlash. True when the slot reads back as written.
 inline bool store_configuration(void* context, std::span<const std::uint8_t> blob) {
   auto& flash = *static_cast<ConfigSlotFlash*>(context);
-  const bool stretched = stm32f7::IndependentWatchdog::start(kEraseWatchdogPrescalerCode, kEraseWatchdogReload);
+  // No erase under a watchdog that did not take the stretch: it would reset
+  // the board in the middle of it.
+  if (!stm32f7::IndependentWatchdog::start(kEraseWatchdogPrescalerCode, kEraseWatchdogReload)) {
+    (void)stm32f7::IndependentWatchdog::start(kWatchdogPrescalerCode, kWatchdogReload);
+    return false;
+  }
   const firmware::SlotWriteReport report = firmware::write_config_slot(flash, blob, kConfigConstraints);
   const bool restored = stm32f7::IndependentWatchdog::start(kWatchdogPrescalerCode, kWatchdogReload);
-  return stretched && restored && report.ok();
+  return restored && report.ok();
 }
 
 }  // namespace hmcl::boards::stm32f746g_disco
