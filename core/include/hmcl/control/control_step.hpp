@@ -5,14 +5,17 @@
 //   counts → pressures → EKF (predict with last period's valves, fuse each
 //   usable channel) → supervisor → reference → controller → valve map →
 //   DAC codes, and the conductances those codes give (the next predict's input).
+//
+// The state it carries is control_state.hpp's; the commands between steps
+// are command_handling.hpp's (included here, so that one header gives both).
 #pragma once
 
 #include <array>
 #include <cstdint>
 
-#include "hmcl/calibration/sensor_calibration_procedure.hpp"
-#include "hmcl/control/command.hpp"
+#include "hmcl/control/command_handling.hpp"
 #include "hmcl/control/control_config.hpp"
+#include "hmcl/control/control_state.hpp"
 #include "hmcl/control/cushion_charge.hpp"
 #include "hmcl/control/fbl_controller.hpp"
 #include "hmcl/control/paper_controller.hpp"
@@ -50,112 +53,6 @@ std::uint16_t authority_limits(const FblCommand<T>& cmd, T wanted_supply, T supp
   }
   if (!(wanted_supply < supply_max) && p1_pa < p1_ref_pa - kSupplyShortfallPa<T>) bits |= sb::kSupplyLimited;
   return bits;
-}
-
-// What one step did, for telemetry, CSV and tests.
-template <typename T>
-struct StepReport {
-  T v_ref_m3{};
-  model::BenchState<T> estimate = model::BenchState<T>::Zero();
-  model::BenchPressures<T> estimated_pressures_pa = model::BenchPressures<T>::Zero();
-  T collective_capacitance_kg_per_pa{};
-  FblCommand<T> fbl{};
-  model::BenchPressures<T> measured_gauge_pa = model::BenchPressures<T>::Zero();  // this sample's readings
-  std::uint8_t usable_mask = 0;
-  std::uint8_t railed_mask = 0;  // enabled channels at the top code (safety::SupervisorInputs::railed_mask)
-  std::uint8_t rejected_mask = 0;
-  std::array<float, layout::kPressureChannelCount> normalized_innovation_squared{};
-  // The estimated path resistances (Pa·s/m³) the controller used this step.
-  T mitral_resistance_estimate{}, aortic_resistance_estimate{}, systemic_resistance_estimate{};
-  bool model_disagreement = false;  // this sample: two or more channels beyond the gate
-  int beat_index = 0;
-};
-
-template <typename T>
-struct ValveOutputs {
-  std::array<std::uint16_t, layout::kGasValveCount> dac_codes{};
-  model::GasConductances<T> conductances = model::GasConductances<T>::Zero();  // what the codes give
-  std::uint16_t status = 0;      // status_bits
-  std::uint16_t fault_code = 0;  // safety::faults, latched
-  std::uint8_t held_vents = 0;   // bit v: vent v held shut by the safe state (safety::held_vents)
-};
-
-template <typename T>
-struct ControlState {
-  estimation::Ekf<T> ekf{};
-  ReferenceGenerator<T> reference{};
-  ReferenceSettings<T> requested{};
-  FblMemory<T> fbl{};
-  safety::SupervisorState supervisor{};
-  model::GasConductances<T> applied = model::GasConductances<T>::Zero();
-  T p1_ref_pa{};  // absolute
-  bool running = false;
-  // The transducer calibration (a command): while active it has the valves,
-  // and the estimator and controller wait.
-  calibration::SensorCalibrationProcedure<T> calibration{};
-  bool calibration_taken = false;  // its result is in the configuration
-  safety::LiquidBalance<T> liquid_balance{};  // the measured heads against the stated fill
-  safety::GasBalance<T> gas_balance{};        // the measured gas masses against what the valves passed
-  CushionCharge<T> cushion_charge{};  // set_ao/la_cushion_mmhg: acts while running
-  std::uint32_t step_index = 0;
-  StepReport<T> report{};
-};
-
-template <typename T>
-void reset(ControlState<T>& s, const ControlConfig<T>& c) {
-  s = ControlState<T>{};
-  s.requested = c.reference;
-  s.reference.reset(c.reference, c.control_period_s);
-  s.p1_ref_pa = c.bench.atmospheric_pressure_pa + c.p1_ref_gauge_pa;
-  s.applied = safety::safe_state_conductances(c.max_conductances(), 0);
-}
-
-// A new configuration while stopped: the state starts over as after reset,
-// except the faults latched under the old one, which stay latched until
-// clear_faults (docs/control.md §7): an upload is not a way to clear them,
-// nor to shorten the run a cause must be gone for before they clear.
-// The last calibration's report stays too (what it found is still news).
-template <typename T>
-void reconfigure(ControlState<T>& s, const ControlConfig<T>& c) {
-  const std::uint16_t latched = s.supervisor.latched;
-  const auto absent_run = s.supervisor.absent_run;  // how long each cause has been gone (clear_faults)
-  const calibration::SensorCalibrationProcedure<T> last_calibration = s.calibration;
-  const bool taken = s.calibration_taken;
-  reset(s, c);
-  s.supervisor.latched = latched;
-  s.supervisor.absent_run = absent_run;
-  s.calibration = last_calibration;
-  s.calibration_taken = taken;
-}
-
-// A fault found outside the step, by whoever runs it (the firmware's
-// timing: safety::faults::kOverrun): latched as the supervisor's own are, so
-// the next step is in the safe state and only clear_faults clears it.
-template <typename T>
-void latch_fault(ControlState<T>& s, std::uint16_t fault_bits) {
-  s.supervisor.latched = static_cast<std::uint16_t>(s.supervisor.latched | fault_bits);
-}
-
-// A copy of a target's core (the lockstep mirror, a replay) after one of
-// the target's frames: late periods latched the target's `overrun` after
-// it, by the application's rule (safety/overrun_watch.hpp); the copy does
-// the same from the frame's overrun status bit.
-template <typename T>
-void follow_target_timing(ControlState<T>& s, safety::OverrunWatch& watch, bool frame_was_late) {
-  if (watch.note(frame_was_late)) latch_fault(s, safety::faults::kOverrun);
-}
-
-// After a step: a calibration that has just succeeded becomes the
-// configuration's transducer lines (and the state starts over on them, as
-// after an upload). True when `c` changed: a board stores it as it would an
-// uploaded configuration.
-template <typename T>
-bool take_calibration(ControlState<T>& s, ControlConfig<T>& c) {
-  if (s.calibration.report().phase != calibration::Phase::succeeded || s.calibration_taken) return false;
-  c.sensors = s.calibration.calibrated(c.sensors);
-  reconfigure(s, c);
-  s.calibration_taken = true;
-  return true;
 }
 
 namespace detail {
@@ -396,140 +293,6 @@ ValveOutputs<T> step(ControlState<T>& s, const ControlConfig<T>& c, const io::Se
   detail::map_valves_and_report(s, c, wanted, gas_valve_pressure_differences(c.bench, r.estimated_pressures_pa),
                                 [&](int v) { return ((open_vents >> v) & 1u) != 0; }, out);
   return out;
-}
-
-// A cushion within this of atmospheric is vented (save_config's condition).
-inline constexpr double kVentedCushionGaugePa = 666.6;  // 5 mmHg
-
-// Every tank's cushion read, at the last sample, within
-// kVentedCushionGaugePa of atmospheric: the bench can be left unsupervised
-// for a flash erase (docs/firmware.md, save_config).
-template <typename T>
-bool cushions_vented(const ControlState<T>& s) {
-  bool vented = true;
-  for (int t = 0; t < model::kLiquidTankCount; ++t) {
-    const int gas = model::tank_gas_index(t);
-    vented = vented && ((s.report.usable_mask >> gas) & 1u) && s.report.measured_gauge_pa[gas] <= T(kVentedCushionGaugePa);
-  }
-  return vented;
-}
-
-struct CommandReply {
-  CommandResult result = CommandResult::ok;
-  float value_in_effect = 0.0f;
-};
-
-// The set-point a set_* command sets, as it is now held (in the command's
-// unit): what its ack says, accepted or not (docs/formats.md, CommandAck).
-// Held in SI, so it may differ from the value sent by the unit conversion's
-// rounding.
-template <typename T>
-float set_point_in_effect(const ControlState<T>& s, const ControlConfig<T>& c, CommandCode code) {
-  switch (code) {
-    case CommandCode::set_heart_rate_bpm: return float(s.requested.heart_rate_bpm);
-    case CommandCode::set_v_ref_max_ml: return float(units::m3_to_ml(s.requested.v_max_m3));
-    case CommandCode::set_v_ref_min_ml: return float(units::m3_to_ml(s.requested.v_min_m3));
-    case CommandCode::set_p1_ref_mmhg: return float(units::pa_to_mmhg(s.p1_ref_pa - c.bench.atmospheric_pressure_pa));
-    default: return 0.0f;
-  }
-}
-
-// Commands from the serial link. Set-points are range-checked; HR and V_ref
-// changes take effect at the next beat.
-template <typename T>
-CommandReply apply_command(ControlState<T>& s, const ControlConfig<T>& c, CommandCode code, float value) {
-  const T v = T(value);
-  const bool finite = value == value && value - value == 0.0f;
-  auto reject = [&](float now) { return CommandReply{CommandResult::rejected_out_of_range, now}; };
-  switch (code) {
-    case CommandCode::start:
-      if (s.calibration.active()) return {CommandResult::rejected_while_calibrating, 0.0f};
-      if (s.supervisor.latched != 0 || !s.ekf.initialized()) return {CommandResult::rejected_while_faulted, 0.0f};
-      if (!s.running) {
-        s.reference.reset(s.requested, c.control_period_s);
-        s.fbl = FblMemory<T>{};
-        s.running = true;
-      }
-      return {CommandResult::ok, 1.0f};
-    case CommandCode::stop:
-      s.running = false;
-      s.calibration.abort(calibration::Failure::stopped);
-      return {CommandResult::ok, 0.0f};
-    case CommandCode::calibrate:
-      // From the bench at rest: its result replaces the transducer lines
-      // (take_calibration); the estimator starts again after it.
-      if (s.running) return {CommandResult::rejected_while_running, 0.0f};
-      if (s.calibration.active()) return {CommandResult::rejected_while_calibrating, 1.0f};
-      if (s.supervisor.latched != 0) return {CommandResult::rejected_while_faulted, 0.0f};
-      s.calibration.begin(c.calibration, c.bench, c.sensors, c.control_period_s);
-      s.calibration_taken = false;
-      s.ekf = {};
-      return {CommandResult::ok, s.calibration.active() ? 1.0f : 0.0f};
-    case CommandCode::set_heart_rate_bpm:
-      if (!finite || !(v >= T(kMinHeartRateBpm) && v <= T(kMaxHeartRateBpm))) {
-        return reject(float(s.requested.heart_rate_bpm));
-      }
-      s.requested.heart_rate_bpm = v;
-      break;
-    case CommandCode::set_v_ref_max_ml: {
-      const T m3 = units::ml_to_m3(v);
-      if (!finite || !(m3 > s.requested.v_min_m3 && m3 < c.safety.max_lv_volume_m3)) {
-        return reject(float(units::m3_to_ml(s.requested.v_max_m3)));
-      }
-      s.requested.v_max_m3 = m3;
-      break;
-    }
-    case CommandCode::set_v_ref_min_ml: {
-      const T m3 = units::ml_to_m3(v);
-      if (!finite || !(m3 > c.safety.min_lv_volume_m3 && m3 < s.requested.v_max_m3)) {
-        return reject(float(units::m3_to_ml(s.requested.v_min_m3)));
-      }
-      s.requested.v_min_m3 = m3;
-      break;
-    }
-    case CommandCode::set_p1_ref_mmhg: {
-      const T pa = units::mmhg_to_pa(v);
-      // Below the tanks' limit (no inlet feeds a tank from above it), and
-      // below the compressor: above it g1 could never lift P1 to the target.
-      if (!finite || !(pa >= T(0) && pa < c.safety.max_balance_gauge_pa && pa < c.safety.max_tank_gauge_pa &&
-                       pa + c.bench.atmospheric_pressure_pa < c.bench.compressor_pressure_pa)) {
-        return reject(float(units::pa_to_mmhg(s.p1_ref_pa - c.bench.atmospheric_pressure_pa)));
-      }
-      s.p1_ref_pa = c.bench.atmospheric_pressure_pa + pa;
-      return {CommandResult::ok, set_point_in_effect(s, c, code)};
-    }
-    case CommandCode::clear_faults: {
-      // A filter that diverged or that the samples kept contradicting would
-      // latch the same fault at the next step: it starts again from the next
-      // sample, as after reset.
-      if (s.supervisor.latched & (safety::faults::kEstimatorDiverged | safety::faults::kSensorImplausible)) {
-        s.ekf = {};
-      }
-      // A cause judged on the readings stays latched until it has been gone
-      // for a run (the ack names what stays); the rest clear, and latch
-      // again at the next step if still present.
-      const std::uint16_t kept = safety::persisting_causes(s.supervisor, c.safety);
-      s.supervisor.latched = kept;
-      safety::restart_estimator_runs(s.supervisor);
-      s.gas_balance.restart();
-      if (kept != 0) return {CommandResult::rejected_cause_persists, float(kept)};
-      return {CommandResult::ok, 0.0f};
-    }
-    case CommandCode::ping:
-      return {CommandResult::ok, value};
-    case CommandCode::set_ao_cushion_mmhg:
-    case CommandCode::set_la_cushion_mmhg: {
-      // Taken in any state; the charge acts while running (stopped, the safe
-      // state vents the cushions), and a new target replaces the old one.
-      const int cushion = code == CommandCode::set_ao_cushion_mmhg ? 0 : 1;
-      if (!s.cushion_charge.request(c, s.p1_ref_pa, cushion, value)) return reject(s.cushion_charge.value_in_effect(cushion));
-      return {CommandResult::ok, s.cushion_charge.value_in_effect(cushion)};
-    }
-    default:
-      return {CommandResult::unknown_command, 0.0f};
-  }
-  s.reference.request(s.requested);
-  return {CommandResult::ok, set_point_in_effect(s, c, code)};
 }
 
 }  // namespace hmcl::control

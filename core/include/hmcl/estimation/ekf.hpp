@@ -19,62 +19,21 @@
 // product is ever computed. Q maps independent flow errors through the same
 // incidence as the model: a liquid flow error moves volume from one tank to
 // another, so the filter keeps the total liquid exactly as the model does.
+//
+// The filter is this class; its tuning and state numbering are
+// ekf_tuning.hpp's, its process model (F·P·Fᵀ on the Jacobian's pattern, Q)
+// ekf_process_model.hpp's; the fusion of each channel is here.
 #pragma once
 
 #include <array>
 #include <cstdint>
 
+#include "hmcl/estimation/ekf_process_model.hpp"
+#include "hmcl/estimation/ekf_tuning.hpp"
 #include "hmcl/model/bench_model.hpp"
 #include "hmcl/model/tank.hpp"
 
 namespace hmcl::estimation {
-
-template <typename T>
-struct EkfTuning {
-  // Per control period, each gas valve's flow is uncertain by this fraction
-  // of itself plus the floor (valve map error, quantisation, lag).
-  T gas_flow_relative{};
-  T gas_flow_floor_kg_per_s{};
-  // Each liquid path's flow (mitral, aortic, systemic) is uncertain by this.
-  T liquid_flow_m3_per_s{};
-  // Slow drift of every gas mass (leaks, temperature): keeps P positive definite.
-  T gas_mass_drift_kg_per_s{};
-  // Fallback prior for a tank whose head cannot be measured.
-  std::array<T, 3> prior_liquid_m3{};
-  T prior_liquid_sigma_m3{};
-  // Innovations beyond this many σ are rejected (and counted).
-  T innovation_gate_sigma{};
-  // Path conductance scales c (configured R / actual R): σ at start, random
-  // walk per √s, and the bounds the estimate is held in. With σ and walk zero
-  // c stays 1; a max not above the min (both zero) leaves c unbounded.
-  T path_conductance_prior_sigma{};
-  T path_conductance_walk_per_sqrt_s{};
-  T path_conductance_min{};
-  T path_conductance_max{};
-  // In a model disagreement the gate widens by this factor instead of
-  // rejecting: a reading this far off is still a sensor's fault.
-  T disagreement_gate_factor = T(3);
-};
-
-// Filter state beyond the bench's seven: the conductance scales of the
-// liquid paths, in the order of model::kLiquidPaths.
-inline constexpr int kFirstParameter = model::kStateSize;
-inline constexpr int kMitralConductanceScale = kFirstParameter + model::kMitralPath;
-inline constexpr int kAorticConductanceScale = kFirstParameter + model::kAorticPath;
-inline constexpr int kSystemicConductanceScale = kFirstParameter + model::kSystemicPath;
-inline constexpr int kFilterStateSize = kFirstParameter + model::kLiquidPathCount;
-
-
-// What a sample's innovations said as a whole.
-struct SampleVerdict {
-  std::uint8_t outside_gate_mask = 0;  // channels beyond the gate at the prior
-  bool model_disagreement = false;     // two or more finite tank innovations beyond it: the model, not a sensor
-};
-
-struct FuseResult {
-  bool accepted = false;
-  float normalized_innovation_squared = 0.0f;  // ν²/S
-};
 
 template <typename T>
 class Ekf {
@@ -94,7 +53,7 @@ class Ekf {
     P_.setZero();
     for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
       x_[i] = T(1);
-      P_(i, i) = parameter_prior_variance(i, tuning);
+      P_(i, i) = path_conductance_prior_variance(tuning);
     }
     const T rt = bench.rt();
     auto usable = [&](int ch) { return ((usable_mask >> ch) & 1u) != 0; };
@@ -166,14 +125,14 @@ class Ekf {
     const BenchPressures<T> p = bench_pressures(b, x);
     const HeartValveOpening<T> theta = ideal_valve_openings(p);
     const BenchFlows<T> flows = bench_flows(b, p, g, theta);
-    Jacobian jac;
+    process_model::Jacobian<T> jac;
     jac.bench = sparse_state_jacobian(b, x, g, theta);
     jac.flow_per_scale[kMitralPath] = theta.mitral * mitral_forward_pa(p) / bench.mitral_resistance_pa_s_per_m3;
     jac.flow_per_scale[kAorticPath] = theta.aortic * aortic_forward_pa(p) / bench.aortic_resistance_pa_s_per_m3;
     jac.flow_per_scale[kSystemicPath] = (p[kAoPressure] - p[kLaPressure]) / bench.systemic_resistance_pa_s_per_m3;
     x_.template head<kStateSize>() += dt_s * bench_state_rate(flows);
-    propagate_covariance(jac, dt_s);
-    add_process_noise(flows, dt_s, tuning);
+    process_model::propagate_covariance(P_, jac, dt_s);
+    process_model::add_process_noise(P_, flows, dt_s, tuning);
   }
 
   // The bench with the estimated path resistances R_configured / c.
@@ -400,110 +359,13 @@ class Ekf {
  private:
   static T square(T v) { return v * v; }
 
-  // ∂f/∂x of the filter: the bench's block, and the liquid rows'
-  // derivatives by the conductance scales: ± each path's flow at c = 1
-  // (it leaves the path's `from` tank and enters its `to`).
-  struct Jacobian {
-    model::StateMatrix<T> bench;
-    std::array<T, model::kLiquidPathCount> flow_per_scale;
-    T operator()(int r, int l) const {
-      if (l < model::kStateSize) return bench(r, l);
-      const int direction = kScaleDirection.rows[r][l - kFirstParameter];
-      const T flow = flow_per_scale[l - kFirstParameter];
-      return direction > 0 ? flow : (direction < 0 ? -flow : T(0));
-    }
-  };
-
-  // +1: the path's flow enters row r's tank, −1: it leaves it. Plain arrays:
-  // the unrolled loops below read them as constants.
-  struct ScaleDirection {
-    int rows[model::kStateSize][model::kLiquidPathCount];
-  };
-  static constexpr ScaleDirection kScaleDirection = [] {
-    using namespace model;
-    ScaleDirection d{};
-    for (int i = 0; i < kLiquidPathCount; ++i) {
-      d.rows[kLiquidTanks[kLiquidPaths[i].to].liquid_volume][i] = 1;
-      d.rows[kLiquidTanks[kLiquidPaths[i].from].liquid_volume][i] = -1;
-    }
-    return d;
-  }();
-
-  // Structural non-zeros of ∂f/∂x, row by row, in column order: the bench's
-  // (model::kStateJacobianPattern) and each liquid path's scale in the rows
-  // of the two tanks it joins. The parameter rows are zero (F's row there
-  // is the identity's).
-  // Plain arrays, sized to the longest row: the loops below, unrolled 8
-  // times, then read them as constants.
-  static constexpr int kLongestRow = 8;
-  struct RowPattern {
-    int count;
-    int columns[kLongestRow];
-  };
-  struct Pattern {
-    RowPattern rows[kFilterStateSize];
-  };
-  static constexpr Pattern kPattern = [] {
-    using namespace model;
-    Pattern pattern{};
-    RowPattern* rows = pattern.rows;
-    for (int r = 0; r < kStateSize; ++r) {
-      for (int c = 0; c < kStateSize; ++c) {
-        if (kStateJacobianPattern[r].has[c]) rows[r].columns[rows[r].count++] = c;
-      }
-      for (int i = 0; i < kLiquidPathCount; ++i) {
-        if (kScaleDirection.rows[r][i] != 0) rows[r].columns[rows[r].count++] = kFirstParameter + i;
-      }
-    }
-    return pattern;
-  }();
-  static_assert([] {
-    int longest = 0;
-    for (const RowPattern& row : kPattern.rows) longest = row.count > longest ? row.count : longest;
-    return longest == kLongestRow;
-  }(), "the unroll pragmas of propagate_covariance cover the longest row");
-
-  // P ← F·P·Fᵀ with F = I + Δt·J, exploiting J's pattern; upper triangle mirrored.
-  void propagate_covariance(const Jacobian& jac, T dt_s) {
-    constexpr int n = kFilterStateSize;
-    // The pattern loops are unrolled so that the pattern becomes constants and
-    // the structural zeros cost nothing (on the M7 this halves the step).
-    FilterCovariance m;  // F·P
-#pragma GCC unroll 10
-    for (int r = 0; r < n; ++r) {
-      for (int c = 0; c < n; ++c) {
-        T acc = T(0);
-#pragma GCC unroll 8
-        for (int e = 0; e < kPattern.rows[r].count; ++e) {
-          const int l = kPattern.rows[r].columns[e];
-          acc += jac(r, l) * P_(l, c);
-        }
-        m(r, c) = P_(r, c) + dt_s * acc;
-      }
-    }
-#pragma GCC unroll 10
-    for (int j = 0; j < n; ++j) {
-      for (int i = 0; i <= j; ++i) {
-        T acc = T(0);
-#pragma GCC unroll 8
-        for (int e = 0; e < kPattern.rows[j].count; ++e) {
-          const int l = kPattern.rows[j].columns[e];
-          acc += m(i, l) * jac(j, l);
-        }
-        const T v = m(i, j) + dt_s * acc;
-        P_(i, j) = v;
-        P_(j, i) = v;
-      }
-    }
-  }
-
   // A model disagreement: the scales may have moved; their variances are
   // raised back to the prior. Only the diagonal grows (P + D with D ⪰ 0), so
   // P stays positive definite and keeps the correlations through which this
   // very sample moves the scales.
   void release_parameters(const EkfTuning<T>& tuning) {
     for (int i = kFirstParameter; i < kFilterStateSize; ++i) {
-      const T prior = parameter_prior_variance(i, tuning);
+      const T prior = path_conductance_prior_variance(tuning);
       if (P_(i, i) < prior) P_(i, i) = prior;
     }
   }
@@ -516,45 +378,6 @@ class Ekf {
       if (!(x_[i] < tuning.path_conductance_max)) x_[i] = tuning.path_conductance_max;
       at_bound_ = at_bound_ || x_[i] == tuning.path_conductance_min || x_[i] == tuning.path_conductance_max;
     }
-  }
-
-  static T parameter_prior_variance(int, const EkfTuning<T>& tuning) {
-    return square(tuning.path_conductance_prior_sigma);
-  }
-
-  // Q = Σ_flows σ²·b·bᵀ, b the flow's incidence on the state (+1 into, −1 out of).
-  void add_process_noise(const model::BenchFlows<T>& flows, T dt_s, const EkfTuning<T>& tuning) {
-    using namespace model;
-    auto transfer = [&](int from, int to, T variance) {  // kBoundary: outside the bench
-      if (from >= 0) P_(from, from) += variance;
-      if (to >= 0) P_(to, to) += variance;
-      if (from >= 0 && to >= 0) {
-        P_(from, to) -= variance;
-        P_(to, from) -= variance;
-      }
-    };
-    auto gas_variance = [&](int valve) {
-      const T f = flows.gas_kg_per_s[valve];
-      const T sigma = tuning.gas_flow_relative * (f < T(0) ? -f : f) + tuning.gas_flow_floor_kg_per_s;
-      return square(dt_s * sigma);
-    };
-    for_each_index<kGasValveCount>([&](auto v) {
-      constexpr int from = node(kGasValveLinks[v].from).mass, to = node(kGasValveLinks[v].to).mass;
-      transfer(from, to, gas_variance(v));
-    });
-    const T liquid = square(dt_s * tuning.liquid_flow_m3_per_s);
-    for_each_index<kLiquidPathCount>([&](auto i) {
-      constexpr int from = kLiquidTanks[kLiquidPaths[i].from].liquid_volume;
-      constexpr int to = kLiquidTanks[kLiquidPaths[i].to].liquid_volume;
-      transfer(from, to, liquid);
-    });
-    const T drift = square(dt_s * tuning.gas_mass_drift_kg_per_s);
-    for_each_index<kMassNodes.size()>([&](auto i) {
-      constexpr int m = node(kMassNodes[i]).mass;
-      P_(m, m) += drift;
-    });
-    const T walk = dt_s * square(tuning.path_conductance_walk_per_sqrt_s);
-    for (int i = kFirstParameter; i < kFilterStateSize; ++i) P_(i, i) += walk;
   }
 
   FilterState x_ = FilterState::Zero();
