@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <unistd.h>
 
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 
 #include <optional>
 #include <string>

@@ -9,9 +9,9 @@
 #include <cstdio>
 #include <random>
 
-#include "hmcl/sim/bench_plant.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/plant/bench_plant.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/units.hpp"
 
 namespace {

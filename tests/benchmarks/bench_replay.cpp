@@ -8,11 +8,11 @@
 #include <string>
 #include <unistd.h>
 
-#include "hmcl/sim/link_log.hpp"
-#include "hmcl/sim/lockstep_drive.hpp"
-#include "hmcl/sim/replay.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/drive/link_log.hpp"
+#include "hmcl/sim/drive/lockstep_drive.hpp"
+#include "hmcl/sim/replay/replay.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 
 namespace {
 

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "hmcl/config/control_config_blob.hpp"
-#include "hmcl/sim/control_config.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/scenario/control_config.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/telemetry/crc16.hpp"
 
 namespace hmcl::firmware::testing {

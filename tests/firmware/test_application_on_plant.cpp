@@ -12,16 +12,16 @@
 #include <string>
 #include <vector>
 
+#include "../sim/csv_table.hpp"
+#include "../sim/table_two.hpp"
 #include "config_test_support.hpp"
 #include "firmware/boot_configuration.hpp"
 #include "firmware/core_controller.hpp"
 #include "firmware_test_support.hpp"
 #include "hmcl/boards/stm32f746g_disco/board.hpp"
 #include "hmcl/boards/stm32f746g_disco/default_config_blob.hpp"
-#include "hmcl/sim/drive.hpp"
-#include "hmcl/sim/run.hpp"
-#include "../sim/csv_table.hpp"
-#include "../sim/table_two.hpp"
+#include "hmcl/sim/drive/drive.hpp"
+#include "hmcl/sim/run/run.hpp"
 
 namespace hmcl::firmware::testing {
 namespace {

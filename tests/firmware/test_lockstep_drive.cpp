@@ -24,10 +24,10 @@
 #include "hmcl/boards/qemu_mps2_an500/board.hpp"
 #include "hmcl/boards/stm32f746g_disco/default_config_blob.hpp"
 #include "hmcl/safety/supervisor.hpp"
-#include "hmcl/sim/link_log.hpp"
-#include "hmcl/sim/lockstep_drive.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/target_link.hpp"
+#include "hmcl/sim/drive/link_log.hpp"
+#include "hmcl/sim/drive/lockstep_drive.hpp"
+#include "hmcl/sim/drive/target_link.hpp"
+#include "hmcl/sim/run/run.hpp"
 
 namespace hmcl::firmware::testing {
 namespace {

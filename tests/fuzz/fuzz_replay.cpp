@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <span>
 
-#include "hmcl/sim/replay.hpp"
+#include "hmcl/sim/replay/replay.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::span<const std::uint8_t> log{data, size};

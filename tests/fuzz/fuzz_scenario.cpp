@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <string>
 
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 
 namespace {
 

@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-#include "hmcl/sim/target_link.hpp"
+#include "hmcl/sim/drive/target_link.hpp"
 #include "hmcl/telemetry/frames.hpp"
 #include "hmcl/telemetry/stream_decoder.hpp"
 

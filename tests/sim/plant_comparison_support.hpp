@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "hmcl/sim/bench_plant.hpp"
-#include "hmcl/sim/drive.hpp"
-#include "hmcl/sim/scenario.hpp"
-#include "hmcl/sim/sensor_model.hpp"
+#include "hmcl/sim/drive/drive.hpp"
+#include "hmcl/sim/plant/bench_plant.hpp"
+#include "hmcl/sim/plant/sensor_model.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/units.hpp"
 
 namespace hmcl::sim::testing {

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "hmcl/sim/run_summary.hpp"
+#include "hmcl/sim/run/run_summary.hpp"
 
 namespace hmcl::test {
 

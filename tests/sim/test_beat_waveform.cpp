@@ -8,7 +8,7 @@
 #include <optional>
 #include <vector>
 
-#include "hmcl/sim/beat_waveform.hpp"
+#include "hmcl/sim/run/beat_waveform.hpp"
 
 namespace {
 

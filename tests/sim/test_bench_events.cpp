@@ -10,8 +10,8 @@
 
 #include "cli_test_support.hpp"
 #include "csv_table.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 
 namespace {
 

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "hmcl/model/discrete_model.hpp"
-#include "hmcl/sim/bench_plant.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/plant/bench_plant.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/units.hpp"
 
 namespace {

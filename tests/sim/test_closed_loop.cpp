@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "hmcl/control/control_step.hpp"
-#include "hmcl/sim/control_config.hpp"
-#include "hmcl/sim/drive.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
-#include "hmcl/units.hpp"
 #include "csv_table.hpp"
+#include "hmcl/control/control_step.hpp"
+#include "hmcl/sim/drive/drive.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/control_config.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
+#include "hmcl/units.hpp"
 #include "table_two.hpp"
 
 namespace {

@@ -15,7 +15,7 @@
 
 #include "cli_test_support.hpp"
 #include "csv_table.hpp"
-#include "hmcl/sim/run.hpp"
+#include "hmcl/sim/run/run.hpp"
 
 namespace {
 

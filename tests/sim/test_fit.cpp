@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_test_support.hpp"
-#include "hmcl/sim/fit.hpp"
+#include "hmcl/sim/fit/fit.hpp"
 
 namespace {
 

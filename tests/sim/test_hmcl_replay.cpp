@@ -15,12 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "hmcl/config/control_config_blob.hpp"
-#include "hmcl/sim/link_log.hpp"
-#include "hmcl/sim/replay.hpp"
-#include "hmcl/telemetry/frames.hpp"
 #include "cli_test_support.hpp"
 #include "csv_table.hpp"
+#include "hmcl/config/control_config_blob.hpp"
+#include "hmcl/sim/drive/link_log.hpp"
+#include "hmcl/sim/replay/replay.hpp"
+#include "hmcl/telemetry/frames.hpp"
 
 namespace {
 

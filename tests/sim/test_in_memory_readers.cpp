@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "hmcl/sim/replay.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/replay/replay.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 
 namespace {
 

@@ -12,11 +12,11 @@
 #include <unistd.h>
 #include <vector>
 
-#include "hmcl/safety/supervisor.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
-#include "hmcl/telemetry/frames.hpp"
 #include "csv_table.hpp"
+#include "hmcl/safety/supervisor.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
+#include "hmcl/telemetry/frames.hpp"
 
 namespace {
 

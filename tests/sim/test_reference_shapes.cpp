@@ -9,8 +9,8 @@
 #include <map>
 #include <string>
 
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 
 namespace {
 

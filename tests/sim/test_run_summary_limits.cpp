@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "hmcl/sim/run_summary.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/run/run_summary.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/telemetry/frames.hpp"
 
 namespace {

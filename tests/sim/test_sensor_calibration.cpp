@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "hmcl/safety/supervisor.hpp"
-#include "hmcl/sim/run.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/run/run.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/units.hpp"
 
 namespace {
