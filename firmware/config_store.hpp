@@ -11,7 +11,7 @@
 // state the cut left the rest in, so a half-written slot can never pass for
 // a whole one by a chance CRC match. Then it reads the slot back.
 //
-// The flash is a concept (ConfigSlotFlash), so the same code runs on the
+// The flash is a concept (config::ConfigSlotFlash), so the same code runs on the
 // STM32 (boards/stm32f746g-disco/.../config_flash.hpp) and on the host's
 // flash model in tests/firmware/test_config_store.cpp, which cuts the
 // power at every byte of a write and boots after each.
@@ -24,26 +24,16 @@
 #include <span>
 
 #include "hmcl/codec/little_endian.hpp"
+#include "hmcl/config/config_slot_flash.hpp"
 #include "hmcl/config/config_slots.hpp"
 #include "hmcl/telemetry/crc16.hpp"
 
 namespace hmcl::firmware {
 
-inline constexpr std::size_t kSlotWordBytes = 4;
-// The slot programmed as whole words; the bytes past kSlotSize stay erased.
-inline constexpr std::size_t kSlotWords = (config::kSlotSize + kSlotWordBytes - 1) / kSlotWordBytes;
-
-// slot_bytes(i): what slot i (0 = A, 1 = B) reads now, at least kSlotSize bytes.
-// erase_slot(i): every byte of slot i to 0xFF; false if the flash refused.
-// program_word(i, word_index, word): the little-endian word at byte
-//   4 × word_index of an erased slot i; false if the flash refused.
-template <typename F>
-concept ConfigSlotFlash = requires(F& flash, const F& const_flash, std::size_t slot, std::size_t word_index,
-                                   std::uint32_t word) {
-  { const_flash.slot_bytes(slot) } -> std::same_as<std::span<const std::uint8_t>>;
-  { flash.erase_slot(slot) } -> std::same_as<bool>;
-  { flash.program_word(slot, word_index, word) } -> std::same_as<bool>;
-};
+// The flash a board gives the store (config/config_slot_flash.hpp).
+using config::ConfigSlotFlash;
+using config::kSlotWordBytes;
+using config::kSlotWords;
 
 enum class SlotWriteResult : std::uint8_t {
   written = 0,

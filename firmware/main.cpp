@@ -11,6 +11,7 @@
 
 #include "firmware/application.hpp"
 #include "firmware/boot_configuration.hpp"
+#include "firmware/config_store.hpp"
 #include "firmware/core_controller.hpp"
 #include "firmware/fault_record.hpp"
 #include "firmware/noinit_records.hpp"
@@ -36,6 +37,18 @@ using App = fw::Application<board::PressureScan, board::ValveOutputs, board::Sca
                             mcu::IndependentWatchdog, mcu::DwtCycleCounter, Controller>;
 static_assert(App::kMaxBatchSize <= board::kLinkTxCapacity, "a tick's frames must fit the link's DMA buffer");
 static_assert(hmcl::config::kSlotSize <= board::kConfigSlotSectorBytes, "a configuration slot fits its flash sector");
+
+// Application::persist_configurations' store: the blob into the slot boot
+// would not choose, under a stretched watchdog (config_flash.hpp). `context`
+// is the board's ConfigSlotFlash. True when the slot reads back as written.
+bool store_configuration(void* context, std::span<const std::uint8_t> blob) {
+  auto& flash = *static_cast<board::ConfigSlotFlash*>(context);
+  const bool stretched =
+      mcu::IndependentWatchdog::start(board::kEraseWatchdogPrescalerCode, board::kEraseWatchdogReload);
+  const fw::SlotWriteReport report = fw::write_config_slot(flash, blob, board::kConfigConstraints);
+  const bool restored = mcu::IndependentWatchdog::start(board::kWatchdogPrescalerCode, board::kWatchdogReload);
+  return stretched && restored && report.ok();
+}
 
 // Static storage, all in DTCM (.bss): the DMA buffers inside the drivers
 // must not be cached, and nothing here is on the stack.
@@ -98,7 +111,7 @@ int main() {
                                     std::span<const std::uint8_t>{__config_slot_b, hmcl::config::kSlotSize},
                                     board::kDefaultConfigBlob, board::kConfigConstraints);
   static board::ConfigSlotFlash config_flash{__config_slot_a, __config_slot_b};
-  g_app.persist_configurations({&board::store_configuration, &config_flash});
+  g_app.persist_configurations({&store_configuration, &config_flash});
   g_app.begin();
   if (fw::g_fault_record.valid()) g_app.report_fault(fw::g_fault_record.to_message());
   if (cause.watchdog()) {

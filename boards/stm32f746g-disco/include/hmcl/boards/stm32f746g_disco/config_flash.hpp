@@ -1,5 +1,5 @@
 // The two configuration slots in flash sectors 6 and 7 (linker/stm32f746ng.ld)
-// as a firmware::ConfigSlotFlash, over the register-level flash driver
+// as a config::ConfigSlotFlash, over the register-level flash driver
 // (hal/stm32f7/.../flash.hpp). MCU only.
 //
 // An erase stalls the core for up to 4 s (a 256 KiB sector at x32,
@@ -8,8 +8,8 @@
 // take up to 19 ms more (t_PROG ≤ 100 µs). The application writes a slot
 // only when an upload was applied, i.e. while stopped with the valves in
 // the safe state (their PWM runs on in hardware), and store_configuration()
-// stretches the watchdog to at least 5.6 s for the whole write and puts it
-// back after. The D-cache may hold the slot's old bytes (the flash changed
+// (firmware/main.cpp) stretches the watchdog to at least 5.6 s for the whole
+// write and puts it back after. The D-cache may hold the slot's old bytes (the flash changed
 // behind it): its lines are invalidated after the erase and after each word.
 #pragma once
 
@@ -18,11 +18,10 @@
 #include <cstdint>
 #include <span>
 
-#include "firmware/config_store.hpp"
 #include "hmcl/boards/stm32f746g_disco/board.hpp"
+#include "hmcl/config/config_slot_flash.hpp"
 #include "hmcl/config/config_slots.hpp"
 #include "hmcl/stm32f7/flash.hpp"
-#include "hmcl/stm32f7/iwdg.hpp"
 #include "hmcl/stm32f7/scb.hpp"
 
 namespace hmcl::boards::stm32f746g_disco {
@@ -42,7 +41,7 @@ class ConfigSlotFlash {
   ConfigSlotFlash(const std::uint8_t* slot_a, const std::uint8_t* slot_b) : slots_{slot_a, slot_b} {}
 
   std::span<const std::uint8_t> slot_bytes(std::size_t slot) const {
-    return {slots_[slot], firmware::kSlotWords * firmware::kSlotWordBytes};
+    return {slots_[slot], config::kSlotWords * config::kSlotWordBytes};
   }
 
   bool erase_slot(std::size_t slot) {
@@ -56,10 +55,10 @@ class ConfigSlotFlash {
 
   bool program_word(std::size_t slot, std::size_t word_index, std::uint32_t word) {
     if (stm32f7::FlashProgrammer::unlock() != stm32f7::FlashResult::ok) return false;
-    const std::uintptr_t target = address(slot, word_index * firmware::kSlotWordBytes);
+    const std::uintptr_t target = address(slot, word_index * config::kSlotWordBytes);
     const stm32f7::FlashResult programmed = stm32f7::FlashProgrammer::program_word(target, word);
     stm32f7::FlashProgrammer::lock();
-    stm32f7::invalidate_data_cache(target, firmware::kSlotWordBytes);
+    stm32f7::invalidate_data_cache(target, config::kSlotWordBytes);
     last_result_ = programmed;
     return programmed == stm32f7::FlashResult::ok;
   }
@@ -74,17 +73,6 @@ class ConfigSlotFlash {
   std::array<const std::uint8_t*, 2> slots_;
   stm32f7::FlashResult last_result_ = stm32f7::FlashResult::ok;
 };
-static_assert(firmware::ConfigSlotFlash<ConfigSlotFlash>);
-
-// Application::persist_configurations' store: the blob into the
-// slot boot would not choose, under a stretched watchdog (above). `context`
-// is the ConfigSlotFlash. True when the slot reads back as written.
-inline bool store_configuration(void* context, std::span<const std::uint8_t> blob) {
-  auto& flash = *static_cast<ConfigSlotFlash*>(context);
-  const bool stretched = stm32f7::IndependentWatchdog::start(kEraseWatchdogPrescalerCode, kEraseWatchdogReload);
-  const firmware::SlotWriteReport report = firmware::write_config_slot(flash, blob, kConfigConstraints);
-  const bool restored = stm32f7::IndependentWatchdog::start(kWatchdogPrescalerCode, kWatchdogReload);
-  return stretched && restored && report.ok();
-}
+static_assert(config::ConfigSlotFlash<ConfigSlotFlash>);
 
 }  // namespace hmcl::boards::stm32f746g_disco
