@@ -2,6 +2,9 @@
 # scenario runner hmcl-sim and (later) the replay tool.
 add_library(hmcl_sim STATIC
   src/plant/bench_plant.cpp
+  src/plant/plant_equations.cpp
+  src/plant/rk4_integrator.cpp
+  src/plant/sundials_integrators.cpp
   src/plant/sensor_model.cpp
   src/scenario/scenario.cpp
   src/scenario/hemodynamic_targets.cpp
