@@ -14,7 +14,10 @@ add_library(hmcl_sim STATIC
   src/drive/closed_loop_drive.cpp
   src/drive/link_log.cpp
   src/drive/target_link.cpp
+  src/drive/qemu_link.cpp
+  src/drive/serial_port_link.cpp
   src/drive/lockstep_drive.cpp
+  src/drive/in_process_target.cpp
   src/run/beat_waveform.cpp
   src/run/run_summary.cpp
   src/run/run.cpp
@@ -22,7 +25,7 @@ add_library(hmcl_sim STATIC
   src/fit/fit.cpp)
 add_library(hmcl::sim ALIAS hmcl_sim)
 target_include_directories(hmcl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# The firmware's Application on the HAL fakes is the host's logged target (drive/lockstep_drive.cpp).
+# The firmware's Application on the HAL fakes is the host's logged target (drive/in_process_target.cpp).
 target_link_libraries(hmcl_sim PRIVATE hmcl_firmware_app hmcl::hal_host)
 # hmcl-replay decodes on a second thread (replay/replay.cpp).
 find_package(Threads REQUIRED)
