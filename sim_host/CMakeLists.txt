@@ -20,6 +20,7 @@ add_library(hmcl_sim STATIC
   src/drive/in_process_target.cpp
   src/run/beat_waveform.cpp
   src/run/run_summary.cpp
+  src/run/csv_rows.cpp
   src/run/run.cpp
   src/replay/replay.cpp
   src/fit/fit.cpp)

@@ -90,7 +90,7 @@ void expect_rectangular_csv(const std::string& args, const std::string& path, bo
   const hmcl::test::CsvRows rows = hmcl::test::read_csv(path);
   ASSERT_GT(rows.size(), 100u);
   const std::size_t width = rows.front().size();
-  // The header is csv_header()'s: the one list of columns (kColumns in run.cpp).
+  // The header is csv_header()'s: the one list of columns (kColumns in csv_rows.cpp).
   const std::string header = hmcl::sim::csv_header();
   EXPECT_EQ(width, std::size_t(std::count(header.begin(), header.end(), ',')) + 1);
   EXPECT_GE(width, 45u) << "the columns of docs/formats.md, bench_event last";
