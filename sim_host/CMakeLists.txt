@@ -7,6 +7,7 @@ add_library(hmcl_sim STATIC
   src/plant/sundials_integrators.cpp
   src/plant/sensor_model.cpp
   src/scenario/scenario.cpp
+  src/scenario/scenario_document.cpp
   src/scenario/hemodynamic_targets.cpp
   src/scenario/scenario_events.cpp
   src/scenario/scenario_json.cpp

@@ -36,6 +36,7 @@ target_link_libraries(hmcl_fuzz_flags INTERFACE Eigen3::Eigen nlohmann_json::nlo
 add_executable(fuzz_frames fuzz_frames.cpp)
 add_executable(fuzz_config_blob fuzz_config_blob.cpp)
 add_executable(fuzz_scenario fuzz_scenario.cpp ${root}/sim_host/src/scenario/scenario.cpp
+               ${root}/sim_host/src/scenario/scenario_document.cpp
                ${root}/sim_host/src/scenario/scenario_events.cpp ${root}/sim_host/src/scenario/scenario_json.cpp
                ${root}/sim_host/src/scenario/hemodynamic_targets.cpp)
 add_executable(fuzz_replay fuzz_replay.cpp ${root}/sim_host/src/replay/replay.cpp)

@@ -18,6 +18,9 @@
 
 namespace hmcl::sim {
 
+// A file in the shipped scenarios' folder (defaults.json, NAME.json).
+inline std::string path_in_scenario_dir(const std::string& file) { return scenario_directory() + "/" + file; }
+
 // Typed, range-checked access to the validated document. Every value's kind
 // is checked here too: the schema cannot say what an empty array holds.
 class ScenarioReader {
