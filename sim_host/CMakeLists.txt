@@ -19,10 +19,13 @@ add_library(hmcl_sim STATIC
   src/drive/serial_port_link.cpp
   src/drive/lockstep_drive.cpp
   src/drive/in_process_target.cpp
+  src/drive/target_report.cpp
   src/run/beat_waveform.cpp
   src/run/run_summary.cpp
   src/run/csv_rows.cpp
   src/run/run.cpp
+  src/run/summary_printout.cpp
+  src/run/plot.cpp
   src/replay/replay.cpp
   src/fit/fit.cpp)
 add_library(hmcl::sim ALIAS hmcl_sim)
@@ -36,18 +39,17 @@ target_link_libraries(hmcl_sim PUBLIC hmcl::core nlohmann_json::nlohmann_json
   SUNDIALS::cvode_static SUNDIALS::arkode_static SUNDIALS::nvecserial_static SUNDIALS::sunlinsoldense_static
   SUNDIALS::sunmatrixdense_static)
 target_compile_definitions(hmcl_sim PRIVATE
-  HMCL_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
+  HMCL_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios" HMCL_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
   HMCL_VERSION_MAJOR=${PROJECT_VERSION_MAJOR} HMCL_VERSION_MINOR=${PROJECT_VERSION_MINOR}
   HMCL_VERSION_PATCH=${PROJECT_VERSION_PATCH})
 
-add_executable(hmcl-sim src/apps/hmcl_sim_main.cpp)
+add_executable(hmcl-sim src/apps/hmcl_sim_main.cpp src/apps/hmcl_sim_options.cpp)
 target_link_libraries(hmcl-sim PRIVATE hmcl::sim)
 # The lockstep firmware image that `--target qemu` runs by default: the qemu
 # preset's build (a cross build, so not a target of this one).
 set(HMCL_QEMU_IMAGE "${PROJECT_SOURCE_DIR}/build/qemu/firmware/mps2/hmcl_firmware_qemu.elf" CACHE FILEPATH
     "Firmware image hmcl-sim --target qemu runs unless --image or HMCL_QEMU_IMAGE names another")
-target_compile_definitions(hmcl-sim PRIVATE HMCL_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
-  HMCL_DEFAULT_QEMU_IMAGE="${HMCL_QEMU_IMAGE}")
+target_compile_definitions(hmcl-sim PRIVATE HMCL_DEFAULT_QEMU_IMAGE="${HMCL_QEMU_IMAGE}")
 
 # The controller configuration of a scenario as a C++ header holding its
 # config blob (boards carry one as their built-in default).

@@ -129,18 +129,6 @@ Eigen::Matrix4d physics_jacobian(const Scenario& s, const RunSummary& r) {
 
 }  // namespace
 
-double achieved(const RunSummary& r, FitQuantity q) {
-  switch (q) {
-    case FitQuantity::heart_rate_bpm: return r.hr_bpm;
-    case FitQuantity::co_l_min: return r.co_l_min;
-    case FitQuantity::map_mmhg: return r.p_ao_mean_mmhg;
-    case FitQuantity::sbp_mmhg: return r.p_ao_max_mmhg;
-    case FitQuantity::dbp_mmhg: return r.p_ao_min_mmhg;
-    case FitQuantity::systolic_fraction: return r.systolic_fraction;
-  }
-  return 0.0;
-}
-
 std::string describe_trial(const FitTrial& t) {
   const RunSummary& r = t.summary;
   std::string line = "fit run " + std::to_string(t.index) + ": V_ref max " + number(t.v_ref_max_ml, 2) +

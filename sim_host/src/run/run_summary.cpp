@@ -350,4 +350,16 @@ RunSummary SummaryAccumulator::finish(double sim_time_s, double wall_time_s) con
   return r;
 }
 
+double achieved(const RunSummary& r, FitQuantity q) {
+  switch (q) {
+    case FitQuantity::heart_rate_bpm: return r.hr_bpm;
+    case FitQuantity::co_l_min: return r.co_l_min;
+    case FitQuantity::map_mmhg: return r.p_ao_mean_mmhg;
+    case FitQuantity::sbp_mmhg: return r.p_ao_max_mmhg;
+    case FitQuantity::dbp_mmhg: return r.p_ao_min_mmhg;
+    case FitQuantity::systolic_fraction: return r.systolic_fraction;
+  }
+  return 0.0;
+}
+
 }  // namespace hmcl::sim

@@ -50,9 +50,6 @@ inline constexpr double kFitFlowToleranceRelative = 0.005;
 FitOutcome fit_scenario(const Scenario& start, const FitTargets& targets, const std::string& output_name,
                         const std::string& start_label, const std::function<void(const std::string&)>& progress);
 
-// What a run gave of a target's quantity (the summary's systolic_fraction:
-// the aortic valve's open time over the beat).
-double achieved(const RunSummary& run, FitQuantity q);
 
 // The text of the trial line `progress` gets ("fit run 2: …").
 std::string describe_trial(const FitTrial& trial);

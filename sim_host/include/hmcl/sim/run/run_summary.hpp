@@ -18,6 +18,7 @@
 #include "hmcl/sim/drive/supervisor_channels.hpp"
 #include "hmcl/sim/plant/pressure_channels.hpp"
 #include "hmcl/sim/run/beat_waveform.hpp"
+#include "hmcl/sim/scenario/hemodynamic_targets.hpp"
 
 namespace hmcl::sim {
 
@@ -106,6 +107,10 @@ struct RunSummary {
   // With a sweep, `fault_code` is that of every run: the main run's and the sweep's.
   nlohmann::json to_json() const;
 };
+
+// What a run gave of a target's quantity (the summary's systolic_fraction:
+// the aortic valve's open time over the beat).
+double achieved(const RunSummary& run, FitQuantity q);
 
 // The whole calibration report as the summary writes it (docs/formats.md).
 nlohmann::json calibration_json(const calibration::CalibrationReport<double>& report);
