@@ -11,6 +11,7 @@ add_library(hmcl_sim STATIC
   src/scenario/hemodynamic_targets.cpp
   src/scenario/scenario_events.cpp
   src/scenario/scenario_json.cpp
+  src/scenario/config_export.cpp
   src/drive/open_loop_drive.cpp
   src/drive/closed_loop_drive.cpp
   src/drive/link_log.cpp

@@ -33,6 +33,7 @@
 
 #include "command_line.hpp"
 #include "hmcl/config/control_config_blob.hpp"
+#include "hmcl/sim/scenario/config_export.hpp"
 #include "hmcl/sim/scenario/control_config.hpp"
 #include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/units.hpp"
@@ -54,59 +55,6 @@ struct Options {
   std::string identifier = "kDefaultConfigBlob";
   std::optional<std::string> output;
 };
-
-// The field table, one object per field, in wire order, with its byte offset
-// in the blob of the newest format version.
-void print_schema() {
-  using namespace hmcl::config;
-  nlohmann::ordered_json fields = nlohmann::ordered_json::array();
-  constexpr const char* kSources[] = {"forwarded", "simulated", "derived"};
-  constexpr const char* kKeyUnits[] = {"si", "mmhg", "ml", "litre", "ml_per_s", "dyn_s_cm5", "choice",
-                                       "mmhg_above_atmosphere"};
-  constexpr const char* kBounds[] = {"[]", "(]", "[)", "()", "unchecked"};
-  std::size_t offset = kBlobHeaderSize;
-  std::array<std::size_t, kFieldCount> offsets{};
-  std::array<bool, kFieldCount> seen{};
-  const Config probe{};
-  visit_fields(
-      [&](Field f, std::uint8_t, const auto& value) {
-        const auto i = static_cast<std::size_t>(f);
-        if (!seen[i]) offsets[i] = offset;
-        seen[i] = true;
-        offset += sizeof(detail::wire_value(value));
-      },
-      probe);
-  for (std::size_t i = 1; i < kFieldCount; ++i) {
-    const FieldSpec& s = spec(static_cast<Field>(i));
-    nlohmann::ordered_json f;
-    f["number"] = i;
-    f["path"] = s.path;
-    f["since"] = s.since;
-    f["count"] = s.count;
-    f["wire_bytes"] = detail::kWireSizes[i - 1];
-    f["first_offset"] = offsets[i];
-    f["si_unit"] = s.si_unit;
-    f["source"] = kSources[static_cast<int>(s.source)];
-    f["key"] = s.key ? nlohmann::ordered_json(s.key) : nlohmann::ordered_json(nullptr);
-    f["key_unit"] = kKeyUnits[static_cast<int>(s.key_unit)];
-    f["lo"] = std::isinf(s.lo) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s.lo);
-    f["hi"] = std::isinf(s.hi) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s.hi);
-    f["bounds"] = kBounds[static_cast<int>(s.bounds)];
-    f["default"] = s.default_value;
-    f["doc"] = s.doc;
-    fields.push_back(f);
-  }
-  nlohmann::ordered_json schema;
-  schema["format_version"] = kFormatVersion;
-  schema["oldest_format_version"] = kOldestFormatVersion;
-  schema["blob_bytes"] = kBlobSize;
-  schema["payload_bytes"] = kPayloadSize;
-  schema["choices"] = {{"controller", hmcl::control::kControllerKindNames},
-                       {"paper.sign", hmcl::control::kPaperSignNames},
-                       {"reference.shape", hmcl::control::kReferenceShapeNames}};
-  schema["fields"] = fields;
-  std::cout << schema.dump(1) << "\n";
-}
 
 [[noreturn]] void usage_error(const std::string& message) {
   std::cerr << "hmcl-export-config: error: " << message << "\n" << kUsage;
@@ -167,7 +115,7 @@ Options parse(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       std::exit(std::fflush(stdout) == 0 ? 0 : kExitWrite);
     } else if (arg == "--schema") {
-      print_schema();
+      std::cout << hmcl::sim::config_schema().dump(1) << "\n";
       std::exit(0);
     } else if (arg == "--scenario") {
       o.request.name = args.value();
@@ -200,16 +148,6 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-// Text from the command line or a scenario file as it may stand in a line
-// comment: a control character (a newline above all) would end the comment
-// and put the rest into the header as code, so each becomes '?'.
-std::string comment_text(std::string text) {
-  for (char& c : text) {
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
-  }
-  return text;
-}
-
 // The command that regenerates the header, without --output (so the text
 // does not depend on where it is written).
 std::string generating_command(const Options& o) {
@@ -219,53 +157,6 @@ std::string generating_command(const Options& o) {
   for (const auto& set : o.request.overrides) command += " --set " + set;
   command += " --namespace " + o.name_space + " --name " + o.identifier;
   return command;
-}
-
-std::string hex_byte(std::uint8_t byte) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  return std::string{"0x"} + kDigits[byte >> 4] + kDigits[byte & 0xF];
-}
-
-std::string header_text(const Options& o, const hmcl::sim::Scenario& scenario, const hmcl::config::Config& c,
-                        std::span<const std::uint8_t> blob, std::uint16_t crc) {
-  using hmcl::units::m3_to_ml;
-  using hmcl::units::pa_to_mmhg;
-  std::ostringstream out;
-  char crc_text[8];
-  std::snprintf(crc_text, sizeof crc_text, "0x%04x", static_cast<unsigned>(crc));
-  char summary[256];
-  std::snprintf(summary, sizeof summary,
-                "control period %g s, %g bpm, V_ref %g..%g ml, P1 %g mmHg, controller %s,\n"
-                "// valves %g mA at code %u, sensors %u counts",
-                static_cast<double>(c.control_period_s), static_cast<double>(c.reference.heart_rate_bpm),
-                static_cast<double>(m3_to_ml(c.reference.v_min_m3)), static_cast<double>(m3_to_ml(c.reference.v_max_m3)),
-                static_cast<double>(pa_to_mmhg(c.p1_ref_gauge_pa)),
-                c.controller == hmcl::control::ControllerKind::fbl ? "fbl" : "paper",
-                static_cast<double>(c.valves[0].full_scale_current_ma), static_cast<unsigned>(c.valves[0].full_scale_code),
-                static_cast<unsigned>(c.sensors.full_scale_counts));
-
-  out << "// Generated by hmcl-export-config; do not edit. The configuration blob\n"
-      << "// (core/include/hmcl/config/control_config_blob.hpp, format version " << hmcl::config::kFormatVersion
-      << ")\n"
-      << "// of sim::control_config<float>(scenario) for scenario \"" << comment_text(scenario.name) << "\":\n"
-      << "// " << summary << ".\n"
-      << "// Regenerate it (host build, from the repository root) with\n"
-      << "//   <host build>/sim_host/" << comment_text(generating_command(o)) << " --output <this file>\n"
-      << "#pragma once\n\n"
-      << "#include <array>\n"
-      << "#include <cstdint>\n\n"
-      << "namespace " << o.name_space << " {\n\n"
-      << "inline constexpr std::uint16_t " << o.identifier << "Crc = " << crc_text << ";\n"
-      << "inline constexpr std::array<std::uint8_t, " << blob.size() << "> " << o.identifier << "{{\n";
-  constexpr std::size_t kPerLine = 12;
-  for (std::size_t i = 0; i < blob.size(); i += kPerLine) {
-    out << "   ";
-    for (std::size_t j = i; j < std::min(blob.size(), i + kPerLine); ++j) out << " " << hex_byte(blob[j]) << ",";
-    out << "\n";
-  }
-  out << "}};\n\n"
-      << "}  // namespace " << o.name_space << "\n";
-  return out.str();
 }
 
 }  // namespace
@@ -297,11 +188,12 @@ int main(int argc, char** argv) {
   if (!encoded.ok()) {
     std::array<char, 128> text{};
     hmcl::config::describe(encoded.error, text);
-    std::cerr << "hmcl-export-config: error: the configuration of scenario '" << comment_text(scenario.name)
+    std::cerr << "hmcl-export-config: error: the configuration of scenario '" << hmcl::sim::comment_text(scenario.name)
               << "' is not a valid blob: " << text.data() << "\n";
     return kExitInvalidConfig;
   }
-  const std::string text = header_text(options, scenario, config, blob, encoded.crc);
+  const std::string text = hmcl::sim::config_header_text(
+      {options.name_space, options.identifier, generating_command(options)}, scenario, config, blob, encoded.crc);
 
   if (!options.output) {
     std::fputs(text.c_str(), stdout);
