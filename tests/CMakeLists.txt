@@ -38,6 +38,12 @@ if(TARGET hmcl-export-config)
   set_tests_properties(config_schema_generated_files_match_the_field_table PROPERTIES LABELS docs)
 endif()
 
+# The layout of docs/architecture.md §1: includes run down the floors and
+# sim_host's rooms, and no source or header passes 400 lines.
+add_test(NAME layout_follows_the_floors_and_rooms
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/check_layout.py --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(layout_follows_the_floors_and_rooms PROPERTIES LABELS docs)
+
 # Layering: a board's tables compile with the HAL's registers and the bench's
 # numbering only, no Eigen and no control code (docs/architecture.md §1).
 add_library(hmcl_layering_board_without_control_code OBJECT layering/board_without_control_code.cpp)
