@@ -1,3 +1,5 @@
+// The closed-loop drive (make_closed_loop_drive): the core's control step on
+// the host, in the scenario's scalar type, one step per period.
 #include "hmcl/control/control_step.hpp"
 #include "hmcl/sim/drive/drive.hpp"
 #include "hmcl/sim/scenario/control_config.hpp"

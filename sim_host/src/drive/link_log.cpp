@@ -1,3 +1,5 @@
+// The link log written frame by frame and read back split into frames
+// (link_log.hpp, docs/formats.md "Logs").
 #include "hmcl/sim/drive/link_log.hpp"
 
 #include <filesystem>

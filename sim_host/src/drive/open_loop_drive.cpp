@@ -1,3 +1,5 @@
+// The open-loop drive (make_open_loop_drive): g2/g3 on a schedule at the heart
+// rate, P1 held by the paper's eq. 63, no volume feedback.
 #include <algorithm>
 #include <cmath>
 

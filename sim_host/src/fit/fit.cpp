@@ -1,3 +1,6 @@
+// --fit (fit.hpp, docs/control.md §10): the knobs, the physics' Jacobian that
+// seeds the Newton/Broyden iteration, the trials as closed-loop runs, and the
+// fitted scenario file.
 #include "hmcl/sim/fit/fit.hpp"
 
 #include <algorithm>

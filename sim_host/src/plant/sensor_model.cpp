@@ -1,3 +1,5 @@
+// The transducers' readings (sensor_model.hpp, docs/control.md §9): span,
+// offset, drift and noise, quantised by the ADC, and their failures.
 #include "hmcl/sim/plant/sensor_model.hpp"
 
 #include <algorithm>

@@ -1,3 +1,5 @@
+// The valve cycles of the beat waveform (beat_waveform.hpp) detected from the
+// plant's heart valves sample by sample.
 #include "hmcl/sim/run/beat_waveform.hpp"
 
 #include <cmath>

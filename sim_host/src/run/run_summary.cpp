@@ -1,3 +1,5 @@
+// The run's summary (run_summary.hpp, docs/formats.md "Summary"): samples
+// reduced beat by beat over the window, its JSON, and the figure a target names.
 #include "hmcl/sim/run/run_summary.hpp"
 
 #include <algorithm>

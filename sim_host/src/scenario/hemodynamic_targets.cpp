@@ -1,3 +1,5 @@
+// Hemodynamic targets (hemodynamic_targets.hpp): their names, the --fit list
+// and a scenario's targets object, read with their range and order checks.
 #include "hmcl/sim/scenario/hemodynamic_targets.hpp"
 
 #include <algorithm>

@@ -1,3 +1,5 @@
+// A scenario's events read from its document and checked (scenario_events.hpp),
+// and the check that a run is long enough for its summary window.
 #include "scenario_events.hpp"
 
 #include <cmath>

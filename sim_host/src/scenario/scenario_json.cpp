@@ -1,3 +1,5 @@
+// Scenario documents as JSON (scenario_json.hpp): the strict parser, the
+// schema check against the defaults, the merge and --set key=value.
 #include "hmcl/sim/scenario/scenario_json.hpp"
 
 #include <cerrno>
