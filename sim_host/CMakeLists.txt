@@ -28,6 +28,7 @@ add_library(hmcl_sim STATIC
   src/run/summary_printout.cpp
   src/run/plot.cpp
   src/replay/replay.cpp
+  src/replay/report_printout.cpp
   src/fit/fit.cpp)
 add_library(hmcl::sim ALIAS hmcl_sim)
 target_include_directories(hmcl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -157,7 +157,7 @@ int BenchPlant::Impl::rhs_callback(realtype time, N_Vector yv, N_Vector ydot, vo
 }
 
 int BenchPlant::Impl::jac_callback(realtype time, N_Vector yv, N_Vector, SUNMatrix J, void* user, N_Vector,
-                        N_Vector, N_Vector) {
+                                   N_Vector, N_Vector) {
   static_cast<const Impl*>(user)->jac(time, N_VGetArrayPointer(yv), J);
   return 0;
 }

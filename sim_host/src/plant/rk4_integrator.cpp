@@ -9,7 +9,6 @@
 
 namespace hmcl::sim {
 
-// ---- rk4 ---------------------------------------------------------------
 // Within one interval the modes (ideal_open, mynard_passing) are fixed, so
 // the right-hand side is smooth there; a mode changes only at a located
 // switch. Mynard's dζ/dt is linear in ζ for a given sign of ΔP:
@@ -50,8 +49,8 @@ bool BenchPlant::Impl::stage_pressures(const BenchState<double>& x, Stage& st, m
   return true;
 }
 
-void BenchPlant::Impl::stage_rate(double time, const model::BenchPressures<double>& p, const std::array<double, 2>& zeta,
-                Stage& st) const {
+void BenchPlant::Impl::stage_rate(double time, const model::BenchPressures<double>& p,
+                                  const std::array<double, 2>& zeta, Stage& st) const {
   const HeartValveOpening<double> theta{theta_of(kMitral, zeta[kMitral]), theta_of(kAortic, zeta[kAortic])};
   st.flows = model::bench_flows(bench, p, conductances_at(time), theta);
   st.rate = model::bench_state_rate(st.flows) + st.leak;

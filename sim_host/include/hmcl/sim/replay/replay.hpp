@@ -77,4 +77,7 @@ ReplayReport replay_log(const std::string& path, const ReplayOptions& options);
 // report and the messages.
 ReplayReport replay_bytes(std::span<const std::uint8_t> log, const std::string& name, const ReplayOptions& options);
 
+// The report on stdout for a person: what was replayed, what differed.
+void print_report(const ReplayReport& report);
+
 }  // namespace hmcl::sim
