@@ -124,10 +124,20 @@ def check(root):
     return problems
 
 
+def stale_allowances(root):
+    """Allow-listed files that are gone or back under the limit: to be taken off the list."""
+    for key in sorted(ALLOWED_OVER_LIMIT):
+        path = root / key
+        if not path.is_file() or len(path.read_text(encoding="utf-8", errors="replace").splitlines()) <= MAX_LINES:
+            yield key
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--root", type=pathlib.Path, default=pathlib.Path(__file__).resolve().parent.parent)
     root = parser.parse_args().root.resolve()
+    for key in stale_allowances(root):
+        print(f"note: {key} is no longer over {MAX_LINES} lines: take it off ALLOWED_OVER_LIMIT")
     problems = check(root)
     for problem in problems:
         print(problem)
