@@ -15,8 +15,8 @@
 
 #include "hmcl/config/config_slots.hpp"
 #include "hmcl/config/control_config_blob.hpp"
-#include "hmcl/sim/control_config.hpp"
-#include "hmcl/sim/scenario.hpp"
+#include "hmcl/sim/scenario/control_config.hpp"
+#include "hmcl/sim/scenario/scenario.hpp"
 #include "hmcl/telemetry/crc16.hpp"
 
 namespace hmcl::firmware::testing {
