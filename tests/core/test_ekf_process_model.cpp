@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "ekf_test_support.hpp"
 
@@ -76,11 +77,12 @@ Matrix random_covariance(test::Random& rng, double scale = 1.0) {
 // mitral path LA → LV, aortic LV → AO, systemic AO → LA; a drift on each
 // of the four gas masses; a random walk on each scale.
 template <typename T>
-Matrix expected_process_noise(const model::GasConductances<T>& g, const estimation::EkfTuning<T>& t) {
+Matrix expected_process_noise(const BenchState<double>& state, const model::GasConductances<T>& g,
+                              const estimation::EkfTuning<T>& t) {
   using namespace model;
   // The filter's own bench and state, as its scalar holds them.
   const auto b = test::test_bench<T>().template cast<double>();
-  const BenchState<double> x = pumping_state().cast<T>().template cast<double>();
+  const BenchState<double> x = state.cast<T>().template cast<double>();
   const auto p = bench_pressures(b, x);
   const auto flows = bench_flows(b, p, g.template cast<double>().eval(), ideal_valve_openings(p));
   double gas[kGasValveCount];
@@ -108,22 +110,31 @@ Matrix expected_process_noise(const model::GasConductances<T>& g, const estimati
 }
 
 // From P = 0, one predict leaves F·0·Fᵀ + Q = Q: every entry as worked out,
-// and an entry no flow error reaches exactly zero.
+// and an entry no flow error reaches exactly zero. Three benches: pumping;
+// Tank 1 below the LV and AO cushions (g2 and g5 flow backwards: |flow|);
+// every valve shut (the floor alone, against which the drift shows in float).
 TYPED_TEST(EkfProcessModel, PredictFromZeroCovarianceLeavesExactlyTheProcessNoise) {
   using T = TypeParam;
   const auto tuning = tuning_with_walk<T>();
-  const auto g = every_valve_open<T>();
-  estimation::Ekf<T> ekf;
-  ekf.reset_to(filter_state<T>(pumping_state()), estimation::Ekf<T>::FilterCovariance::Zero());
-  ekf.predict(test::test_bench<T>(), g, T(kDt), tuning);
-  const Matrix p = ekf.filter_covariance().template cast<double>();
-  const Matrix q = expected_process_noise(g, tuning);
-  for (int i = 0; i < kN; ++i) {
-    for (int j = 0; j < kN; ++j) {
-      if (q(i, j) == 0.0) {
-        EXPECT_EQ(p(i, j), 0.0) << i << "," << j;
-      } else {
-        EXPECT_NEAR(p(i, j), q(i, j), kRelative<T> * std::sqrt(q(i, i) * q(j, j))) << i << "," << j;
+  const BenchState<double> backwards = test::state_from(test::test_bench(), 100, 150, 90, 120, 300, 20, 500);
+  const std::pair<BenchState<double>, model::GasConductances<T>> cases[] = {
+      {pumping_state(), every_valve_open<T>()},
+      {backwards, every_valve_open<T>()},
+      {pumping_state(), model::GasConductances<T>::Zero()}};
+  for (const auto& [state, g] : cases) {
+    SCOPED_TRACE(testing::Message() << "g1 " << g[0] << ", P1 state " << state[model::kBalanceGasMass]);
+    estimation::Ekf<T> ekf;
+    ekf.reset_to(filter_state<T>(state), estimation::Ekf<T>::FilterCovariance::Zero());
+    ekf.predict(test::test_bench<T>(), g, T(kDt), tuning);
+    const Matrix p = ekf.filter_covariance().template cast<double>();
+    const Matrix q = expected_process_noise(state, g, tuning);
+    for (int i = 0; i < kN; ++i) {
+      for (int j = 0; j < kN; ++j) {
+        if (q(i, j) == 0.0) {
+          EXPECT_EQ(p(i, j), 0.0) << i << "," << j;
+        } else {
+          EXPECT_NEAR(p(i, j), q(i, j), kRelative<T> * std::sqrt(q(i, i) * q(j, j))) << i << "," << j;
+        }
       }
     }
   }
@@ -139,7 +150,7 @@ TYPED_TEST(EkfProcessModel, PredictGrowsEachVarianceByItsProcessNoiseAndStaysSym
   silent.gas_flow_relative = silent.gas_flow_floor_kg_per_s = silent.liquid_flow_m3_per_s = T(0);
   silent.gas_mass_drift_kg_per_s = silent.path_conductance_walk_per_sqrt_s = T(0);
   const auto g = every_valve_open<T>();
-  const Matrix q = expected_process_noise(g, tuning);
+  const Matrix q = expected_process_noise(pumping_state(), g, tuning);
   test::Random rng(11);
   for (int trial = 0; trial < 20; ++trial) {
     SCOPED_TRACE(trial);
