@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,9 @@ struct Plant {
   Edit edit;
   std::function<std::string(const telemetry::ValveCommand& logged, std::uint32_t sequence)> named_as;
 };
+
+// gtest names a failing case by its plant, not its bytes.
+void PrintTo(const Plant& plant, std::ostream* os) { *os << plant.name; }
 
 std::vector<Plant> plants() {
   std::vector<Plant> list;
