@@ -187,6 +187,22 @@ foreach(link IN ITEMS semihosting uart)
   endforeach()
 endforeach()
 
+# Issue 21 on the emulated board (docs/safety.md, "Faults injected outside
+# the simulated bench"): every sensors.enabled_mask 0..127 uploaded, each
+# refused one with the blob error, field and index the protections' channels
+# give and the configuration in effect unchanged, 0x7F applied; then on each
+# channel the code at its limit (nothing), the first above it and the top
+# rail (overpressure or supply_overpressure in that period, the safe state),
+# clear_faults refused until max_missing_steps good samples.
+add_executable(hmcl-board-protections board_protections.cpp)
+target_link_libraries(hmcl-board-protections PRIVATE GTest::gtest hmcl::sim hmcl::core)
+foreach(check IN ITEMS EveryEnabledMask LimitsOnEveryChannel)
+  add_test(NAME qemu_board_protections_${check}
+    COMMAND ${run_test} --qemu ${hmcl_qemu_firmware}
+            -- $<TARGET_FILE:hmcl-board-protections> --gtest_filter=BoardProtections.${check} ${hmcl_qemu_firmware})
+  set_tests_properties(qemu_board_protections_${check} PROPERTIES TIMEOUT 300)
+endforeach()
+
 # The fault matrix's rows that are the emulated board's (late steps by its
 # test hook, docs/safety.md): the host's matrix test again, on QEMU, those
 # rows only (tests/sim/test_fault_matrix.cpp, HMCL_FAULT_MATRIX_ON_QEMU).

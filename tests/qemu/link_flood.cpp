@@ -23,27 +23,18 @@
 #include <thread>
 #include <vector>
 
-#include "hmcl/sim/target_link.hpp"
-#include "hmcl/telemetry/frames.hpp"
-#include "hmcl/telemetry/stream_decoder.hpp"
+#include "frame_link.hpp"
 
 namespace {
 
 using namespace hmcl;
 using Clock = std::chrono::steady_clock;
 
-template <telemetry::WireMessage M>
-void append(std::vector<std::uint8_t>& out, const M& message, std::uint32_t sequence) {
-  std::array<std::uint8_t, telemetry::kMaxFrameSize> buffer{};
-  const auto encoded = telemetry::encode(message, sequence, buffer);
-  out.insert(out.end(), buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(encoded.size));
-}
-
 // Everything the target sends, decoded on a thread of its own so that the
 // host never stops reading while it floods.
 class Receiver {
  public:
-  explicit Receiver(sim::ByteLink& link) : link_(link), thread_([this] { run(); }) {}
+  explicit Receiver(sim::ByteLink& link) : reader_(link), thread_([this] { run(); }) {}
   ~Receiver() {
     stop_ = true;
     thread_.join();
@@ -52,7 +43,7 @@ class Receiver {
     std::lock_guard lock(mutex_);
     return messages_;
   }
-  std::uint32_t errors() const { return decoder_errors_; }
+  std::uint32_t errors() const { return decode_errors_; }
   std::string failure() {
     std::lock_guard lock(mutex_);
     return failure_;
@@ -60,18 +51,13 @@ class Receiver {
 
  private:
   void run() {
-    std::array<std::uint8_t, 4096> buffer{};
     try {
       while (!stop_) {
-        const std::size_t n = link_.read(buffer, std::chrono::milliseconds(50));
-        for (std::size_t i = 0; i < n; ++i) {
-          const auto event = decoder_.push(buffer[i]);
-          if (event.is_error() && seen_hello_) ++decoder_errors_;
-          if (!event.has_message()) continue;
-          std::lock_guard lock(mutex_);
-          if (decoder_.message().get_if<telemetry::Hello>() != nullptr) seen_hello_ = true;
-          if (seen_hello_) messages_.push_back(decoder_.message());
-        }
+        auto message = reader_.next(std::chrono::milliseconds(50));
+        decode_errors_ = reader_.decode_errors();
+        if (!message) continue;
+        std::lock_guard lock(mutex_);
+        messages_.push_back(std::move(*message));
       }
     } catch (const std::exception& e) {
       std::lock_guard lock(mutex_);
@@ -79,14 +65,12 @@ class Receiver {
     }
   }
 
-  sim::ByteLink& link_;
-  telemetry::StreamDecoder decoder_;
+  qemu_tests::FrameReader reader_;
   std::mutex mutex_;
   std::vector<telemetry::Message> messages_;
   std::string failure_;
   std::atomic<bool> stop_{false};
-  std::atomic<std::uint32_t> decoder_errors_{0};
-  bool seen_hello_ = false;
+  std::atomic<std::uint32_t> decode_errors_{0};  // the reader's count, for the main thread
   std::thread thread_;
 };
 
@@ -103,13 +87,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::size_t frames = std::strtoul(argv[2], nullptr, 10);
-  sim::QemuOptions options;
-  options.image = argv[1];
-  if (const char* qemu = std::getenv("HMCL_QEMU")) options.program = qemu;
-
   try {
-    if (argc == 4) options.link = sim::parse_qemu_link(argv[3]);
-    const auto link = sim::start_qemu(options);
+    const auto link = qemu_tests::start_board(argv[1], argc == 4 ? argv[3] : "");
     Receiver receiver{*link};
     const auto wait_until = [&](auto done, std::chrono::seconds within) {
       const auto deadline = Clock::now() + within;
@@ -132,20 +111,20 @@ int main(int argc, char** argv) {
         telemetry::Command ping{};
         ping.command = telemetry::CommandCode::ping;
         ping.value = static_cast<float>(i);
-        append(flood, ping, host_sequence++);
+        qemu_tests::append_frame(flood, ping, host_sequence++);
         ++commands;
       } else {
         telemetry::SensorSample sample{};
         for (std::size_t c = 0; c < sample.counts.size(); ++c) sample.counts[c] = static_cast<std::uint16_t>(300 + 40 * c);
         sample.channel_valid_mask = 0x7F;
         sample_sequences.push_back(host_sequence);
-        append(flood, sample, host_sequence++);
+        qemu_tests::append_frame(flood, sample, host_sequence++);
       }
     }
     telemetry::Command last{};
     last.command = telemetry::CommandCode::ping;
     last.value = -1.0f;
-    append(flood, last, host_sequence++);
+    qemu_tests::append_frame(flood, last, host_sequence++);
     ++commands;
 
     const auto started = Clock::now();
