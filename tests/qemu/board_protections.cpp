@@ -5,8 +5,9 @@
 // 0..127, uploaded as ConfigChunks. Each refused one must be refused with the
 // blob error, field and index worked out here from the protections' channels
 // (not read from the validator), the host's validator must agree, and the
-// configuration in effect must stay as it was (ConfigAck config_crc); 0x7F
-// alone is applied.
+// configuration in effect must stay as it was (ConfigAck config_crc, and the
+// status word's config_fallback, which the board's built-in default sets);
+// 0x7F alone is applied.
 //
 // LimitsOnEveryChannel: with 0x7F applied, a run is started and each
 // channel in turn reads the code just at or below its limit (nothing
@@ -157,60 +158,6 @@ config::DecodeError expected_refusal(std::uint8_t mask) {
   return {};
 }
 
-TEST(BoardProtections, EveryEnabledMask) {
-  Board board;
-  std::uint16_t crc_in_effect = board.hello().config_crc;
-  int refused = 0, applied = 0;
-  for (unsigned m = 0; m <= kAllChannels; ++m) {
-    SCOPED_TRACE("sensors.enabled_mask 0x" + std::to_string(m));
-    const auto mask = static_cast<std::uint8_t>(m);
-    config::Config c = firmware::testing::pv_config();
-    c.sensors.enabled_mask = mask;
-    const Blob blob = firmware::testing::encode_blob_unchecked(c);
-    const config::DecodeError expected = expected_refusal(mask);
-    EXPECT_EQ(firmware::testing::decode_error_of(blob), expected) << "the host's validator";
-
-    const telemetry::ConfigAck ack = board.upload(blob, crc_in_effect);
-    EXPECT_EQ(ack.next_offset, 0u);
-    if (expected.ok()) {
-      ++applied;
-      EXPECT_EQ(ack.result, ConfigResult::applied);
-      EXPECT_EQ(ack.blob_error, 0u);
-      Blob reencoded(config::kBlobSize);
-      crc_in_effect = config::encode(c, reencoded).crc;  // the CRC of the valid blob
-      EXPECT_EQ(ack.config_crc, crc_in_effect);
-    } else {
-      ++refused;
-      EXPECT_EQ(ack.result, ConfigResult::rejected_invalid_blob);
-      EXPECT_EQ(ack.blob_error, static_cast<std::uint8_t>(expected.error))
-          << "board: " << config::to_string(static_cast<config::BlobError>(ack.blob_error))
-          << ", expected: " << config::to_string(expected.error);
-      EXPECT_EQ(ack.field, static_cast<std::uint8_t>(expected.field));
-      EXPECT_EQ(ack.index, expected.index);
-      EXPECT_EQ(ack.config_crc, crc_in_effect) << "a refused configuration changed the one in effect";
-    }
-  }
-  EXPECT_EQ(refused, 127);
-  EXPECT_EQ(applied, 1);
-  // A refusal after the valid one leaves the valid one in effect too.
-  config::Config without_la = firmware::testing::pv_config();
-  without_la.sensors.enabled_mask = 0x3F;
-  const auto ack = board.upload(firmware::testing::encode_blob_unchecked(without_la), crc_in_effect);
-  EXPECT_EQ(ack.result, ConfigResult::rejected_invalid_blob);
-  EXPECT_EQ(ack.blob_error, static_cast<std::uint8_t>(config::BlobError::blinds_tank_overpressure));
-  EXPECT_EQ(ack.index, 6u);
-  EXPECT_EQ(ack.config_crc, crc_in_effect);
-  EXPECT_EQ(board.decode_errors(), 0u);
-}
-
-// The board's line (boards/qemu-mps2-an500): code 0 reads -20 mmHg, each
-// code 320/4095 mmHg more. The highest code at or below `limit_mmhg`.
-constexpr double kLineOffsetMmhg = -20.0, kLineSpanMmhg = 320.0, kTopCode = 4095.0;
-std::uint16_t highest_code_within(double limit_mmhg) {
-  return static_cast<std::uint16_t>(std::floor((limit_mmhg - kLineOffsetMmhg) / kLineSpanMmhg * kTopCode));
-}
-double reading_mmhg(std::uint16_t code) { return kLineOffsetMmhg + kLineSpanMmhg * code / kTopCode; }
-
 // The pv bench at rest, read by its transducers (their noise moves every
 // code, so no channel looks frozen over the many samples below).
 class RestingBench {
@@ -243,6 +190,71 @@ class RestingBench {
   model::BenchPressures<double> pressures_;
   long samples_ = 0;
 };
+
+TEST(BoardProtections, EveryEnabledMask) {
+  Board board;
+  RestingBench bench;
+  // The emulated board boots on its built-in default (pv's blob, so its CRC
+  // is the one 0x7F gives): config_fallback in every status word until an
+  // upload is applied. A refused one must leave that too.
+  std::uint16_t crc_in_effect = board.hello().config_crc;
+  std::uint16_t fallback_in_effect = board.period(bench.next()).status & sb::kConfigFallback;
+  const bool emulated = !target_choice.image.empty();
+  if (emulated) {
+    EXPECT_EQ(fallback_in_effect, sb::kConfigFallback);
+  }
+  int refused = 0, applied = 0;
+  for (unsigned m = 0; m <= kAllChannels; ++m) {
+    SCOPED_TRACE("sensors.enabled_mask 0x" + std::to_string(m));
+    const auto mask = static_cast<std::uint8_t>(m);
+    config::Config c = firmware::testing::pv_config();
+    c.sensors.enabled_mask = mask;
+    const Blob blob = firmware::testing::encode_blob_unchecked(c);
+    const config::DecodeError expected = expected_refusal(mask);
+    EXPECT_EQ(firmware::testing::decode_error_of(blob), expected) << "the host's validator";
+
+    const telemetry::ConfigAck ack = board.upload(blob, crc_in_effect);
+    EXPECT_EQ(ack.next_offset, 0u);
+    if (expected.ok()) {
+      ++applied;
+      EXPECT_EQ(ack.result, ConfigResult::applied);
+      EXPECT_EQ(ack.blob_error, 0u);
+      Blob reencoded(config::kBlobSize);
+      crc_in_effect = config::encode(c, reencoded).crc;  // the CRC of the valid blob
+      EXPECT_EQ(ack.config_crc, crc_in_effect);
+      fallback_in_effect = 0;
+    } else {
+      ++refused;
+      EXPECT_EQ(ack.result, ConfigResult::rejected_invalid_blob);
+      EXPECT_EQ(ack.blob_error, static_cast<std::uint8_t>(expected.error))
+          << "board: " << config::to_string(static_cast<config::BlobError>(ack.blob_error))
+          << ", expected: " << config::to_string(expected.error);
+      EXPECT_EQ(ack.field, static_cast<std::uint8_t>(expected.field));
+      EXPECT_EQ(ack.index, expected.index);
+      EXPECT_EQ(ack.config_crc, crc_in_effect) << "a refused configuration changed the one in effect";
+    }
+    EXPECT_EQ(board.period(bench.next()).status & sb::kConfigFallback, fallback_in_effect);
+  }
+  EXPECT_EQ(refused, 127);
+  EXPECT_EQ(applied, 1);
+  // A refusal after the valid one leaves the valid one in effect too.
+  config::Config without_la = firmware::testing::pv_config();
+  without_la.sensors.enabled_mask = 0x3F;
+  const auto ack = board.upload(firmware::testing::encode_blob_unchecked(without_la), crc_in_effect);
+  EXPECT_EQ(ack.result, ConfigResult::rejected_invalid_blob);
+  EXPECT_EQ(ack.blob_error, static_cast<std::uint8_t>(config::BlobError::blinds_tank_overpressure));
+  EXPECT_EQ(ack.index, 6u);
+  EXPECT_EQ(ack.config_crc, crc_in_effect);
+  EXPECT_EQ(board.decode_errors(), 0u);
+}
+
+// The board's line (boards/qemu-mps2-an500): code 0 reads -20 mmHg, each
+// code 320/4095 mmHg more. The highest code at or below `limit_mmhg`.
+constexpr double kLineOffsetMmhg = -20.0, kLineSpanMmhg = 320.0, kTopCode = 4095.0;
+std::uint16_t highest_code_within(double limit_mmhg) {
+  return static_cast<std::uint16_t>(std::floor((limit_mmhg - kLineOffsetMmhg) / kLineSpanMmhg * kTopCode));
+}
+double reading_mmhg(std::uint16_t code) { return kLineOffsetMmhg + kLineSpanMmhg * code / kTopCode; }
 
 constexpr std::uint16_t kRunState = sb::kRunning | sb::kSafeState | sb::kFaultLatched;
 
