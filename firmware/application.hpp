@@ -63,6 +63,7 @@
 #include "firmware/config_store.hpp"
 #include "firmware/config_upload.hpp"
 #include "firmware/controller.hpp"
+#include "firmware/lockout_fault_codes.hpp"
 #include "firmware/outgoing_frames.hpp"
 #include "firmware/telemetry_report.hpp"
 #include "firmware/tick_pacing.hpp"
@@ -106,14 +107,6 @@ struct ApplicationConfig {
   std::uint32_t step_deadline_cycles = 0;  // lockstep: a step past this many cycles is late; 0: never
   StepLoad step_load{};                    // the test hook; none on a real board
 };
-
-// Fault code of an application locked in the safe state because it has no
-// valid configuration. Bit 15: the supervisor's codes use the low bits
-// (safety::faults).
-inline constexpr std::uint16_t kNoValidConfigFaultCode = 1u << 15;
-// Fault code of a board whose watchdog did not take its timeout at start
-// (firmware/main.cpp): locked in the safe state like the one above.
-inline constexpr std::uint16_t kWatchdogStartFailedFaultCode = 1u << 14;
 
 struct ApplicationCounters {
   std::uint32_t iterations = 0;

@@ -21,6 +21,10 @@ enum PressureChannel : int {
   kLaPressure = 6,       // P_LA (bottom)
 };
 inline constexpr int kPressureChannelCount = 7;
+// Their names in the docs (docs/safety.md's protections table is generated
+// with them); the image never prints one, so no copy of them reaches it.
+inline constexpr const char* kPressureChannelNames[kPressureChannelCount] = {
+    "P1", "P_LV,g", "P_LV", "P_AO,g", "P_AO", "P_LA,g", "P_LA"};
 
 enum GasValve : int {
   kSupplyValve = 0,   // g1: compressor -> Tank 1
