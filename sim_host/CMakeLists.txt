@@ -43,8 +43,8 @@ target_compile_definitions(hmcl-sim PRIVATE HMCL_TOOLS_DIR="${PROJECT_SOURCE_DIR
 
 # The controller configuration of a scenario as a C++ header holding its
 # config blob (boards carry one as their built-in default).
-add_executable(hmcl-export-config src/export_config_main.cpp)
-target_link_libraries(hmcl-export-config PRIVATE hmcl::sim)
+add_executable(hmcl-export-config src/export_config_main.cpp src/client_tables.cpp)
+target_link_libraries(hmcl-export-config PRIVATE hmcl::sim hmcl_firmware_app)
 
 # Link logs (hmcl-sim --log, or recorded from a board) replayed through the core.
 add_executable(hmcl-replay src/hmcl_replay_main.cpp)

@@ -3,7 +3,7 @@
 // for a board to carry as its built-in default.
 //   hmcl-export-config [FILE.json] [--scenario NAME] [--set key=value ...]
 //                      [--namespace NS] [--name IDENT] [--output PATH]
-//   hmcl-export-config --schema
+//   hmcl-export-config --schema | --tables   (--tables: client_tables.hpp)
 // --schema prints the configuration's field table (config/field_table.hpp)
 // as JSON, from which tools/config_schema.py writes defaults.json's keys and
 // the field table of docs/formats.md.
@@ -31,6 +31,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "client_tables.hpp"
 #include "hmcl/config/control_config_blob.hpp"
 #include "hmcl/sim/command_line.hpp"
 #include "hmcl/sim/control_config.hpp"
@@ -46,7 +47,7 @@ constexpr int kExitWrite = 4;
 const char* kUsage =
     "usage: hmcl-export-config [FILE.json] [--scenario NAME] [--set key=value ...]\n"
     "                          [--namespace NS] [--name IDENT] [--output PATH]\n"
-    "       hmcl-export-config --schema\n";
+    "       hmcl-export-config --schema | --tables\n";
 
 struct Options {
   hmcl::sim::ScenarioRequest request;
@@ -168,6 +169,9 @@ Options parse(int argc, char** argv) {
       std::exit(std::fflush(stdout) == 0 ? 0 : kExitWrite);
     } else if (arg == "--schema") {
       print_schema();
+      std::exit(0);
+    } else if (arg == "--tables") {  // the other tables of the docs (client_tables.hpp)
+      hmcl::sim::print_client_tables();
       std::exit(0);
     } else if (arg == "--scenario") {
       o.request.name = args.value();
