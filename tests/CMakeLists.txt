@@ -29,13 +29,13 @@ if(HMCL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
 
-# defaults.json's keys and docs/formats.md's field table are generated from
-# the configuration's field table: they must match it.
+# defaults.json's keys and the tables of docs/formats.md and docs/safety.md a
+# client needs are generated from the code's tables: they must match them.
 if(TARGET hmcl-export-config)
-  add_test(NAME config_schema_generated_files_match_the_field_table
+  add_test(NAME config_schema_generated_docs_match_the_code_tables
            COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/config_schema.py
                    $<TARGET_FILE:hmcl-export-config> --check)
-  set_tests_properties(config_schema_generated_files_match_the_field_table PROPERTIES LABELS docs)
+  set_tests_properties(config_schema_generated_docs_match_the_code_tables PROPERTIES LABELS docs)
 endif()
 
 # Layering: a board's tables compile with the HAL's registers and the bench's
