@@ -8,7 +8,10 @@ Where the docs say more than the code, a table keeps hand-written columns
 none other) and its own columns, and carries each kept cell over from the
 row of the same key. A row the code gained has no such cell: it is written
 as UNDESCRIBED, and --check refuses that as it refuses a table out of step.
+The hand-written "In each state" table of docs/formats.md is only checked:
+its rows must name the code's commands, all of them (state_table_problems).
 """
+import re
 from collections import namedtuple
 
 from doc_table import between, generated_markers, table_cells
@@ -145,6 +148,25 @@ def formats_sections(tables, doc, where):
         relations_section(tables, doc, where),
         status_bits_section(tables, doc, where),
     ]
+
+
+def state_table_problems(tables, doc):
+    """What docs/formats.md's hand-written "In each state" table says of
+    commands the code does not have, or leaves out: its first column names
+    commands (`set_*` a prefix), and every command must be in one row."""
+    heading = "**In each state**"
+    if heading not in doc:
+        return [f"no {heading} table"]
+    lines = doc[doc.index(heading):].split("\n\n", 2)[1].splitlines()
+    named = [name for line in lines[2:] for name in re.findall(r"`([^`]+)`", table_cells(line)[0])]
+    commands = [c["name"] for c in tables["commands"]]
+
+    def covers(name, command):
+        return command.startswith(name[:-1]) if name.endswith("*") else command == name
+
+    problems = [f"'{n}' is no command" for n in named if not any(covers(n, c) for c in commands)]
+    problems += [f"'{c}' has no row" for c in commands if not any(covers(n, c) for n in named)]
+    return problems
 
 
 def safety_sections(tables, doc, where):

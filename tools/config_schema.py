@@ -265,6 +265,10 @@ def main():
         print(f"config_schema: rows without their hand-written columns ({client_tables.UNDESCRIBED}): " +
               "; ".join(undescribed), file=sys.stderr)
         failed = True
+    in_each_state = client_tables.state_table_problems(tables, formats_text)
+    if in_each_state:
+        print("config_schema: docs/formats.md's 'In each state' table: " + "; ".join(in_each_state), file=sys.stderr)
+        failed = True
     if failed:
         return 1
     print("config_schema: defaults.json, docs/formats.md and docs/safety.md match the code's tables")
