@@ -1,5 +1,5 @@
 """The tables a client needs besides the configuration's fields, rendered
-from `hmcl-export-config --tables` (sim_host/src/client_tables.cpp) for
+from `hmcl-export-config --tables` (sim_host/src/apps/client_tables.cpp) for
 tools/config_schema.py, which writes them between their markers in
 docs/safety.md and docs/formats.md and checks them in CI.
 
