@@ -6,6 +6,7 @@ add_library(hmcl_sim STATIC
   src/plant/rk4_integrator.cpp
   src/plant/sundials_integrators.cpp
   src/plant/sensor_model.cpp
+  src/plant/sensor_chain.cpp
   src/scenario/scenario.cpp
   src/scenario/scenario_document.cpp
   src/scenario/hemodynamic_targets.cpp

@@ -1,5 +1,5 @@
 // hmcl-sim: runs a scenario of the bench and writes what happened.
-//   hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step|normotensive-70|hypertensive-70 | FILE.json] [--set key=value ...]
+//   hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step|normotensive-70|hypertensive-70|lab-day | FILE.json] [--set key=value ...]
 //            [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH] [--quiet]
 //            [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH] [--qemu-link semihosting|uart]
 //            [--fit TARGETS --fit-output OUT.json]

@@ -15,7 +15,7 @@ namespace hmcl::sim::hmcl_sim_app {
 namespace {
 
 const char* kUsage =
-    "usage: hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step|normotensive-70|hypertensive-70 | FILE.json] [--set key=value ...]\n"
+    "usage: hmcl-sim [--scenario pv|as|svr|hr|as-step|svr-step|normotensive-70|hypertensive-70|lab-day | FILE.json] [--set key=value ...]\n"
     "                [--duration S] [--seed N] [--csv PATH] [--summary PATH] [--log PATH] [--plot PATH]\n"
     "                [--quiet] [--target host|qemu|serial:DEVICE[@BAUD]] [--image PATH]\n"
     "                [--qemu-link semihosting|uart]\n"

@@ -179,6 +179,23 @@ Scenario scenario_from_document(const json& document) {
   if (!(sn.range_max_mmhg > sn.range_min_mmhg)) {
     throw ConfigError("sensors.range_max_mmhg", "key 'sensors.range_max_mmhg' must exceed sensors.range_min_mmhg");
   }
+  // The chain of a real board (sensor_chain.hpp, docs/model.md §11): the
+  // simulator's own keys, every one off by default.
+  auto& ch = sn.chain;
+  ch.zero_walk_mmhg_per_sqrt_h = r.number("sensors.zero_walk_mmhg_per_sqrt_h", 0.0, 100.0);
+  ch.liquid_start_degc = r.number("sensors.liquid_start_degc", 0.0, 60.0);
+  ch.liquid_end_degc = r.number("sensors.liquid_end_degc", 0.0, 60.0);
+  ch.liquid_warming_time_constant_s = r.positive("sensors.liquid_warming_time_constant_s", 1.0e6);
+  ch.zero_tempco_mmhg_per_degc = r.numbers<7>("sensors.zero_tempco_mmhg_per_degc", -10.0, 10.0);
+  ch.span_tempco_percent_per_degc = r.numbers<7>("sensors.span_tempco_percent_per_degc", -5.0, 5.0);
+  ch.adc_inl_bow_lsb = r.number("sensors.adc_inl_bow_lsb", 0.0, 64.0);
+  ch.adc_dnl_lsb = r.number("sensors.adc_dnl_lsb", 0.0, 1.0);  // above 1 a code would vanish: not a shift any more
+  ch.adc_offset_lsb = r.numbers<7>("sensors.adc_offset_lsb", -64.0, 64.0);
+  ch.mains_mmhg = r.number("sensors.mains_mmhg", 0.0, 100.0);
+  ch.mains_hz = r.positive("sensors.mains_hz", 1000.0);
+  ch.mains_phase_deg = r.numbers<7>("sensors.mains_phase_deg", -360.0, 360.0);
+  ch.spikes_per_hour = r.number("sensors.spikes_per_hour", 0.0, 3.6e6);
+  ch.spike_mmhg = r.number("sensors.spike_mmhg", -1000.0, 1000.0);
 
   auto& ol = s.open_loop;
   ol.systole_fraction = r.number("open_loop.systole_fraction", 0.05, 0.95);

@@ -2,7 +2,9 @@
 // (docs/control.md §9): its reading is
 //   (1 + span_error) · P_gauge + offset + drift · t + noise,
 // the noise seeded Gaussian, quantised by an N-bit ADC over the sensor's
-// range and clipped at its ends. The controller is told none of these
+// range and clipped at its ends; the chain of a real board (sensor_chain.hpp:
+// random-walk and thermal zero, thermal span, ADC INL/DNL/offset, mains,
+// spikes) adds to it when set. The controller is told none of these
 // errors. A disabled channel reads 0 and is flagged invalid.
 #pragma once
 
@@ -11,6 +13,7 @@
 #include <random>
 
 #include "hmcl/model/bench_state.hpp"
+#include "hmcl/sim/plant/sensor_chain.hpp"
 
 namespace hmcl::sim {
 
@@ -27,6 +30,7 @@ struct SensorSettings {
   // ekf.model_error_mmhg: the discrete model's one-step prediction error as a
   // sensor sees it; the EKF assumes it on top of the sensor's noise.
   double model_error_mmhg = 0.0;
+  SensorChainSettings chain;  // all off by default
 };
 
 struct AdcSample {
@@ -53,7 +57,8 @@ class SensorModel {
   enum class Failure : std::uint8_t { none, open, shorted, stuck };
   void fail(int channel, Failure failure) { failure_[static_cast<std::size_t>(channel)] = failure; }
   void set_extra_noise_mmhg(int channel, double mmhg) { extra_noise_mmhg_[static_cast<std::size_t>(channel)] = mmhg; }
-  // What channel `channel` reads, before noise and the ADC, for a true gauge pressure.
+  // What channel `channel` reads, before noise, pick-up and the ADC, for a
+  // true gauge pressure (the chain's zero walk as of the last sample).
   double reading_pa(int channel, double gauge_pa, double t_s) const;
 
   // The counts → gauge-Pa line of an ideal sensor over this range (what a
@@ -71,6 +76,7 @@ class SensorModel {
   double offset_pa_;
   int full_scale_;
   std::mt19937_64 rng_;
+  SensorChain chain_;
   std::array<Failure, 7> failure_{};
   std::array<double, 7> extra_noise_mmhg_{};
   std::array<std::uint16_t, 7> last_counts_{};  // what a stuck channel holds
