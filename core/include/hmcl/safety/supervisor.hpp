@@ -170,8 +170,8 @@ inline void restart_estimator_runs(SupervisorState& s) {
 }
 
 // The latched causes clear_faults must keep: those of kPersistentCauses
-// whose condition was present within the last `clear_run` samples (the
-// channel has not been good for a run yet).
+// whose condition was present within the last `limits.max_missing_steps`
+// samples (the channel has not been good for a run yet).
 template <typename T>
 std::uint16_t persisting_causes(const SupervisorState& s, const SafetyLimits<T>& limits) {
   std::uint16_t keep = 0;
