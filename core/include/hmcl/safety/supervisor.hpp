@@ -185,11 +185,14 @@ std::uint16_t persisting_causes(const SupervisorState& s, const SafetyLimits<T>&
 template <typename T>
 std::uint16_t conditions(SupervisorState& s, const SafetyLimits<T>& limits, const SupervisorInputs<T>& in);
 
-// Conditions present now (not latched), and how long each has been absent.
+// Conditions present now (not latched), and how long each persistent cause
+// has been absent (only those are read: persisting_causes).
 template <typename T>
 std::uint16_t evaluate(SupervisorState& s, const SafetyLimits<T>& limits, const SupervisorInputs<T>& in) {
   const std::uint16_t now = conditions(s, limits, in);
-  for (unsigned b = 0; b < faults::kCount; ++b) count_run(s.absent_run[b], ((now >> b) & 1u) == 0);
+  for (unsigned b = 0; b < faults::kCount; ++b) {
+    if ((faults::kPersistentCauses >> b) & 1u) count_run(s.absent_run[b], ((now >> b) & 1u) == 0);
+  }
   return now;
 }
 
